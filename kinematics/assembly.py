@@ -1,0 +1,105 @@
+"""Assembling a mechanism: solve F(X) = 0 near an approximate configuration."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exceptions import AssemblyError
+
+
+@dataclass(frozen=True)
+class AssemblyResult:
+    """Outcome of :func:`assemble`."""
+
+    x: np.ndarray
+    """Configuration reached, (n_x,)."""
+    residual: float
+    """max |F_i(x)| at ``x`` [length unit or dimensionless]."""
+    iterations: int
+    """Newton iterations used."""
+    converged: bool
+    """True when ``residual <= tol``."""
+    worst_equations: tuple[int, ...]
+    """Indices of the largest residuals when not converged."""
+
+
+def solve_closure(
+    f: Callable[[np.ndarray], np.ndarray],
+    jac: Callable[[np.ndarray], np.ndarray],
+    x0: np.ndarray,
+    *,
+    free: Sequence[int] | None = None,
+    tol: float = 1e-12,
+    max_iter: int = 100,
+    scale: float = 1.0,
+) -> AssemblyResult:
+    """Damped Gauss-Newton (Levenberg-Marquardt) on F(X) = 0, moving only ``free`` variables.
+
+    Steps are minimum-norm (``dx = -J^T (J J^T + lambda I)^-1 F``), so redundant
+    equations and internal motions are handled and the solution stays close to ``x0``.
+    ``tol`` applies to max |F| relative to ``scale`` (a characteristic length).
+    """
+    x = np.array(x0, dtype=float)
+    free_idx = np.arange(x.size) if free is None else np.asarray(free, dtype=int)
+    lam = 1e-6
+    r = f(x)
+    err = float(np.max(np.abs(r))) if r.size else 0.0
+    it = 0
+    for it in range(1, max_iter + 1):
+        if err <= tol * scale:
+            break
+        J = jac(x)[:, free_idx]
+        JJt = J @ J.T
+        while True:
+            try:
+                y = np.linalg.solve(JJt + lam * np.eye(JJt.shape[0]), r)
+            except np.linalg.LinAlgError:
+                lam *= 10
+                continue
+            x_new = x.copy()
+            x_new[free_idx] -= J.T @ y
+            r_new = f(x_new)
+            err_new = float(np.max(np.abs(r_new)))
+            if err_new < err or lam > 1e6:
+                break
+            lam *= 10
+        if err_new >= err and lam > 1e6:
+            break
+        x, r, err = x_new, r_new, err_new
+        lam = max(lam / 10, 1e-12)
+    converged = err <= tol * scale
+    worst = tuple(int(i) for i in np.argsort(-np.abs(r))[:3]) if not converged else ()
+    return AssemblyResult(x, err, it, converged, worst)
+
+
+def assemble(model, x0: np.ndarray | None = None, *, tol: float = 1e-12, max_iter: int = 100) -> AssemblyResult:
+    """Solve the closure equations of ``model`` (a SymbolicModel) from ``x0`` (default: its reference).
+
+    Raises:
+        AssemblyError: when Newton does not reach ``tol``; the message lists the
+            equations left unsatisfied and by how much.
+    """
+    x0 = model.reference_vector() if x0 is None else np.asarray(x0, dtype=float)
+    if x0.shape != (model.n_variables,):
+        raise AssemblyError(f"configuration must have {model.n_variables} values, got shape {x0.shape}")
+    if model.n_equations == 0:
+        return AssemblyResult(x0.copy(), 0.0, 0, True, ())
+    L = model.mechanism.length_scale()
+    res = solve_closure(model.f_numeric, model.jacobian_numeric, x0, tol=tol, max_iter=max_iter, scale=L)
+    if not res.converged:
+        r = model.f_numeric(res.x)
+        worst = ", ".join(
+            f"F[{i}] ({model.equations[i].constraint}, {model.equations[i].component}) = {r[i]:.3g}"
+            for i in res.worst_equations
+        )
+        where = f"{model.mechanism.source}: reference: " if model.mechanism.source else ""
+        raise AssemblyError(
+            f"{where}cannot assemble robot {model.mechanism.name!r} from its reference "
+            f"configuration: after {res.iterations} Newton iterations max|F| = {res.residual:.3g} "
+            f"(tolerance {tol * L:.3g}); largest residuals: {worst}. Check the geometry "
+            f"(leg lengths, strokes) or give a closer [reference] configuration."
+        )
+    return res

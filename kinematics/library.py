@@ -1,0 +1,44 @@
+"""The library of standard architectures, addressable by name."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from .exceptions import UnknownRobotError
+from .robot_file import load_robot_file
+from .topology import Mechanism
+
+
+def library_names() -> list[str]:
+    """Names of the robots shipped with parakin."""
+    folder = resources.files("kinematics.robots")
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def library_path(name: str) -> Path:
+    """Path of the robot file of library robot ``name``."""
+    path = Path(str(resources.files("kinematics.robots").joinpath(f"{name}.toml")))
+    if not path.is_file():
+        raise UnknownRobotError(
+            f"unknown library robot {name!r}; available: {', '.join(library_names())}"
+        )
+    return path
+
+
+def resolve_robot(name_or_path: str | Path) -> Path:
+    """A library name or a robot file path, as the path of a robot file."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise UnknownRobotError(
+                f"robot file {str(p)!r} not found (and it is not a library name: "
+                f"{', '.join(library_names())})"
+            )
+        return p
+    return library_path(str(name_or_path))
+
+
+def load_mechanism(name_or_path: str | Path) -> Mechanism:
+    """Load a library robot by name, or a robot file by path."""
+    return load_robot_file(resolve_robot(name_or_path))

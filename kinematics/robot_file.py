@@ -1,0 +1,239 @@
+"""Robot files (TOML): read, validate and turn into a Mechanism.
+
+The format is documented in the README ("Robot files"). Every error names the file,
+the key path in it (``links[3].joint``) or the line, the offending value and what is
+accepted.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ._expr import ExpressionError, evaluate
+from .builder import MechanismBuilder
+from .exceptions import RobotDefinitionError
+from .topology import Mechanism
+
+_TOP_KEYS = {
+    "name", "description", "length_unit", "angle_unit", "characteristic_length",
+    "parameters", "base", "links", "constraints", "reference",
+}
+_SERIAL_KEYS = {
+    "name", "type", "father", "joint", "offset", "rotation", "active", "stroke", "range",
+    "lower", "upper", "cone", "radius", "mesh",
+}
+_MOBILE_KEYS = {"name", "type", "variables", "operational", "radius", "mesh"}
+_CONSTRAINT_KEYS = {"type", "between", "a", "b", "offset", "rotation", "name"}
+ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+
+
+def load_robot_file(path: str | Path) -> Mechanism:
+    """Read a robot file into a :class:`Mechanism`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RobotDefinitionError("robot file not found", file=str(path)) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise RobotDefinitionError(f"cannot read robot file: {e}", file=str(path)) from None
+    return parse_robot(text, source=str(path))
+
+
+def parse_robot(text: str, *, source: str = "<string>") -> Mechanism:
+    """Parse the TOML text of a robot file (``source`` names it in errors)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise RobotDefinitionError(f"TOML syntax error: {e}", file=source) from None
+    try:
+        return _Reader(data, source).mechanism()
+    except RobotDefinitionError as e:
+        if e.file is None:
+            raise RobotDefinitionError(e.detail, file=source, key=e.key) from None
+        raise
+
+
+class _Reader:
+    """Walks the parsed TOML, converting units and expressions."""
+
+    def __init__(self, data: dict[str, Any], source: str) -> None:
+        self.data = data
+        self.source = source
+        self.params: dict[str, float] = {}
+        self.angle = 1.0
+
+    def fail(self, key: str, message: str) -> RobotDefinitionError:
+        return RobotDefinitionError(message, file=self.source, key=key)
+
+    def unknown_keys(self, table: Mapping[str, Any], allowed: set[str], key: str) -> None:
+        for k in table:
+            if k not in allowed:
+                raise self.fail(
+                    f"{key}.{k}" if key else k,
+                    f"unknown key {k!r}; accepted here: {', '.join(sorted(allowed))}",
+                )
+
+    def number(self, value: Any, key: str, scale: float = 1.0) -> float:
+        """A number or an expression string, times ``scale``."""
+        if isinstance(value, str):
+            try:
+                value = evaluate(value, self.params)
+            except ExpressionError as e:
+                raise self.fail(key, str(e)) from None
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(key, f"expected a number or an expression string, got {value!r}")
+        if not math.isfinite(value):
+            raise self.fail(key, f"expected a finite number, got {value!r}")
+        return float(value) * scale
+
+    def vector(self, value: Any, key: str, scale: float = 1.0) -> list[float]:
+        if not isinstance(value, list) or len(value) != 3:
+            got = f"{len(value)} values" if isinstance(value, list) else repr(value)
+            raise self.fail(key, f"expected 3 numbers [x, y, z], got {got}: {value!r}")
+        return [self.number(v, f"{key}[{i}]", scale) for i, v in enumerate(value)]
+
+    def bounds(self, value: Any, key: str, scale: float) -> list[float | None]:
+        if not isinstance(value, list):
+            raise self.fail(key, f"expected a list of bounds, got {value!r}")
+        return [None if v in ("none", "inf", "-inf") else self.number(v, f"{key}[{i}]", scale)
+                for i, v in enumerate(value)]
+
+    def string(self, table: Mapping[str, Any], k: str, key: str, default: str | None = None) -> str:
+        if k not in table:
+            if default is not None:
+                return default
+            raise self.fail(f"{key}.{k}" if key else k, f"missing required key {k!r}")
+        value = table[k]
+        if not isinstance(value, str):
+            raise self.fail(f"{key}.{k}" if key else k, f"expected a string, got {value!r}")
+        return value
+
+    def mechanism(self) -> Mechanism:
+        d = self.data
+        self.unknown_keys(d, _TOP_KEYS, "")
+        unit = self.string(d, "angle_unit", "", "deg")
+        if unit not in ANGLE_UNITS:
+            raise self.fail("angle_unit", f"unknown angle unit {unit!r}; accepted: deg, rad")
+        self.angle = ANGLE_UNITS[unit]
+        params = d.get("parameters", {})
+        if not isinstance(params, dict):
+            raise self.fail("parameters", f"expected a table of name = value, got {params!r}")
+        for name, value in params.items():
+            self.params[name] = self.number(value, f"parameters.{name}")
+        char = d.get("characteristic_length")
+        builder = MechanismBuilder(
+            self.string(d, "name", ""),
+            base=self.string(d, "base", "", "base"),
+            length_unit=self.string(d, "length_unit", ""),
+            description=self.string(d, "description", "", ""),
+            characteristic_length=None if char is None else self.number(char, "characteristic_length"),
+            parameters=self.params,
+            source=self.source,
+        )
+        links = d.get("links", [])
+        if not isinstance(links, list) or not links:
+            raise self.fail("links", "expected at least one [[links]] table")
+        for i, link in enumerate(links):
+            self.link(builder, link, f"links[{i}]")
+        constraints = d.get("constraints", [])
+        if not isinstance(constraints, list):
+            raise self.fail("constraints", "expected [[constraints]] tables")
+        for i, c in enumerate(constraints):
+            self.constraint(builder, c, f"constraints[{i}]")
+        ref = d.get("reference", {})
+        if not isinstance(ref, dict):
+            raise self.fail("reference", f"expected a table of \"link.component\" = value, got {ref!r}")
+        values = {}
+        for label, value in ref.items():
+            comp = label.rsplit(".", 1)[-1]
+            scale = 1.0 if comp in ("x", "y", "z") else self.angle
+            values[label] = self.number(value, f'reference."{label}"', scale)
+        builder.reference(values)
+        return builder.build()
+
+    def link(self, builder: MechanismBuilder, t: Any, key: str) -> None:
+        if not isinstance(t, dict):
+            raise self.fail(key, f"expected a table, got {t!r}")
+        kind = self.string(t, "type", key, "serial")
+        name = self.string(t, "name", key)
+        radius = None if "radius" not in t else self.number(t["radius"], f"{key}.radius")
+        mesh = None if "mesh" not in t else self.string(t, "mesh", key)
+        if kind == "mobile":
+            self.unknown_keys(t, _MOBILE_KEYS, key)
+            variables = t.get("variables", ["rx", "ry", "rz", "x", "y", "z"])
+            operational = t.get("operational", [])
+            for k, v in (("variables", variables), ("operational", operational)):
+                if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
+                    raise self.fail(f"{key}.{k}", f"expected a list of names, got {v!r}")
+            builder.mobile(name, operational=operational, variables=variables, radius=radius,
+                           mesh=mesh)
+            return
+        if kind != "serial":
+            raise self.fail(f"{key}.type", f"unknown link type {kind!r}; accepted: serial, mobile")
+        self.unknown_keys(t, _SERIAL_KEYS, key)
+        joint = self.string(t, "joint", key)
+        comps = {"R": ("rz",), "P": ("z",), "U": ("rx", "ry"), "S": ("rx", "ry", "rz")}.get(
+            joint.upper(), ()
+        )
+        scales = [1.0 if c == "z" else self.angle for c in comps]
+        lower = upper = None
+        for k, wanted in (("stroke", "P"), ("range", "R")):
+            if k in t:
+                if joint.upper() != wanted:
+                    raise self.fail(f"{key}.{k}", f"'{k}' applies to {wanted} joints, this is {joint!r}")
+                b = self.bounds(t[k], f"{key}.{k}", scales[0])
+                if len(b) != 2:
+                    raise self.fail(f"{key}.{k}", f"expected [min, max], got {t[k]!r}")
+                lower, upper = [b[0]], [b[1]]
+        if "lower" in t:
+            lower = self.bounds_scaled(t["lower"], f"{key}.lower", scales)
+        if "upper" in t:
+            upper = self.bounds_scaled(t["upper"], f"{key}.upper", scales)
+        active = t.get("active", False)
+        if not (isinstance(active, bool) or (isinstance(active, list) and all(isinstance(a, str) for a in active))):
+            raise self.fail(f"{key}.active", f"expected true, false or a list of components, got {active!r}")
+        builder.serial(
+            name,
+            father=self.string(t, "father", key),
+            joint=joint,
+            offset=self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
+            rotation=self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle),
+            active=active,
+            lower=lower,
+            upper=upper,
+            cone=None if "cone" not in t else self.number(t["cone"], f"{key}.cone", self.angle),
+            radius=radius,
+            mesh=mesh,
+        )
+
+    def bounds_scaled(self, value: Any, key: str, scales: list[float]) -> list[float | None]:
+        raw = self.bounds(value, key, 1.0)
+        if len(raw) != len(scales):
+            raise self.fail(key, f"expected {len(scales)} bound(s), one per joint variable, got {value!r}")
+        return [None if v is None else v * s for v, s in zip(raw, scales, strict=True)]
+
+    def constraint(self, builder: MechanismBuilder, t: Any, key: str) -> None:
+        if not isinstance(t, dict):
+            raise self.fail(key, f"expected a table, got {t!r}")
+        self.unknown_keys(t, _CONSTRAINT_KEYS, key)
+        kind = self.string(t, "type", key)
+        between = t.get("between")
+        if not (isinstance(between, list) and len(between) == 2 and all(isinstance(s, str) for s in between)):
+            raise self.fail(f"{key}.between", f"expected two link names [first, second], got {between!r}")
+        name = self.string(t, "name", key, "")
+        if kind == "point":
+            builder.point(*between, self.vector(t.get("a", [0, 0, 0]), f"{key}.a"),
+                          self.vector(t.get("b", [0, 0, 0]), f"{key}.b"), name=name)
+        elif kind == "parallel":
+            builder.parallel(*between, self.vector(t.get("a", [0, 0, 1]), f"{key}.a"),
+                             self.vector(t.get("b", [0, 0, 1]), f"{key}.b"), name=name)
+        elif kind == "link":
+            builder.coincide(*between, self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
+                             self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle),
+                             name=name)
+        else:
+            raise self.fail(f"{key}.type", f"unknown constraint type {kind!r}; accepted: point, parallel, link")

@@ -1,0 +1,167 @@
+"""Singularity measures (paper §4.3): rank loss of N, A or B, and representation singularities."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .elimination import eliminate, numeric_rank
+from .topology import JointKind, MobileLink, SerialLink
+
+KINDS = {
+    "N": "passive (constraint) singularity: the passive joints are not determined by the "
+    "actuators and the platform",
+    "A": "type II (parallel) singularity: the platform moves with the actuators locked",
+    "B": "type I (serial) singularity: an actuator moves without moving the platform",
+}
+"""What a rank loss of each matrix means."""
+
+DEFAULT_THRESHOLD = 1e-3
+"""Default threshold on the scaled smallest singular value below which a matrix counts as singular."""
+
+
+@dataclass(frozen=True)
+class SingularityMeasure:
+    """How far one of N, A, B is from losing rank.
+
+    ``sigma`` is the r-th singular value of the scaled matrix, r its generic rank
+    (the smallest singular value of a full-rank matrix), on the unit-consistent
+    scale of :func:`scaled_blocks`.
+    """
+
+    matrix: str
+    """"N", "A" or "B"."""
+    sigma: float
+    """Scaled r-th singular value (dimensionless)."""
+    rank: int
+    """Numeric rank here."""
+    expected_rank: int
+    """Generic rank (at regular assembled configurations)."""
+    shape: tuple[int, int]
+    """Shape of the matrix."""
+    det_sign: int | None
+    """Sign of the determinant where the matrix is square, else None."""
+    threshold: float
+    """Threshold on ``sigma``."""
+
+    @property
+    def singular(self) -> bool:
+        """True when ``sigma`` is below the threshold."""
+        return self.sigma < self.threshold
+
+    @property
+    def kind(self) -> str:
+        """Meaning of a rank loss of this matrix."""
+        return KINDS[self.matrix]
+
+
+@dataclass(frozen=True)
+class RepresentationSingularity:
+    """A joint or platform orientation at Euler gimbal lock (|cos ry| ~ 0).
+
+    This is a singularity of the three-angle parameterisation, not of the mechanism.
+    """
+
+    link: str
+    """Link whose joint (or whose absolute orientation) is locked."""
+    cos_ry: float
+    """cos of the middle angle."""
+
+
+@dataclass(frozen=True)
+class SingularityReport:
+    """Measures of N, A and B at one configuration, plus representation singularities."""
+
+    measures: dict[str, SingularityMeasure]
+    """"N", "A", "B" -> measure."""
+    representation: tuple[RepresentationSingularity, ...]
+    """Gimbal locks at this configuration."""
+    length_scale: float
+    """Characteristic length L used for the scaling [length unit]."""
+
+    @property
+    def singular(self) -> bool:
+        """True when any of N, A, B is below its threshold."""
+        return any(m.singular for m in self.measures.values())
+
+    def describe(self) -> str:
+        """Human-readable lines."""
+        lines = []
+        for m in self.measures.values():
+            state = "SINGULAR" if m.singular else "regular"
+            det = "" if m.det_sign is None else f", sign(det) {m.det_sign:+d}"
+            lines.append(
+                f"  {m.matrix} {m.shape[0]}x{m.shape[1]}: rank {m.rank}/{m.expected_rank}, "
+                f"sigma = {m.sigma:.4g} (threshold {m.threshold:g}{det}) {state}"
+                + (f": {m.kind}" if m.singular else "")
+            )
+        for r in self.representation:
+            lines.append(
+                f"  representation singularity (Euler gimbal lock, not a mechanism singularity) "
+                f"at {r.link}: cos(ry) = {r.cos_ry:.3g}"
+            )
+        return "\n".join(lines)
+
+
+def scaled_blocks(model, Ek: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """M, N, K of ``D_r E_k D_c``: length rows divided by L, length columns multiplied by L.
+
+    Every entry becomes dimensionless: a rotation of 1 rad weighs like a displacement of L.
+    """
+    Es = Ek * model.row_scale(length)[:, None] * model.column_scale(length)[None, :]
+    return Es[:, list(model.active)], Es[:, list(model.passive)], Es[:, list(model.operational)]
+
+
+def _measure(name: str, X: np.ndarray, expected: int, threshold: float, rtol: float) -> SingularityMeasure:
+    s = np.linalg.svd(X, compute_uv=False) if X.size else np.zeros(0)
+    if expected == 0:
+        sigma = math.inf
+    else:
+        sigma = float(s[expected - 1]) if s.size >= expected else 0.0
+    det = None
+    if X.shape[0] == X.shape[1] and X.size:
+        det = int(np.sign(np.linalg.det(X)))
+    return SingularityMeasure(name, sigma, numeric_rank(s, rtol), expected, X.shape, det, threshold)
+
+
+def representation_singularities(model, x: np.ndarray, tol: float = 1e-3) -> tuple[RepresentationSingularity, ...]:
+    """Spherical joints and three-angle mobile links whose middle angle is at +-90 deg."""
+    out = []
+    for link in model.mechanism.links:
+        three = (
+            isinstance(link, SerialLink) and link.joint.kind is JointKind.S
+        ) or (isinstance(link, MobileLink) and {"rx", "ry", "rz"} <= set(link.variables))
+        if three:
+            ry = model.variable(f"{link.name}.ry")
+            if ry.kind.value == "idle":
+                continue
+            c = math.cos(x[ry.index])
+            if abs(c) < tol:
+                out.append(RepresentationSingularity(link.name, c))
+    return tuple(out)
+
+
+def singularity_report(
+    model,
+    x: np.ndarray,
+    *,
+    expected_ranks: dict[str, int],
+    n_redundant: int = 0,
+    thresholds: dict[str, float] | None = None,
+    length: float | None = None,
+    method: str = "svd",
+    rtol: float = 1e-9,
+) -> SingularityReport:
+    """Measure N, A, B of ``model`` at configuration ``x`` (assumed assembled)."""
+    L = model.mechanism.length_scale() if length is None else length
+    th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
+    M, N, K = scaled_blocks(model, model.jacobian_numeric(x), L)
+    _, A, B = eliminate(M, N, K, rank_N=expected_ranks["N"], n_redundant=n_redundant, method=method, rtol=rtol)
+    measures = {
+        "N": _measure("N", N, expected_ranks["N"], th["N"], rtol),
+        "A": _measure("A", A, expected_ranks["A"], th["A"], rtol),
+        "B": _measure("B", B, expected_ranks["B"], th["B"], rtol),
+    }
+    return SingularityReport(measures, representation_singularities(model, x), L)

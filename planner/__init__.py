@@ -1,0 +1,1 @@
+"""Planning parallel robots in shared scenes."""
