@@ -48,7 +48,7 @@ def solve_closure(
     r = f(x)
     err = float(np.max(np.abs(r))) if r.size else 0.0
     it = 0
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 - `it` is reported after the loop
         if err <= tol * scale:
             break
         J = jac(x)[:, free_idx]

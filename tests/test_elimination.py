@@ -71,7 +71,7 @@ def test_measure_decreases_towards_the_base_plane():
     r = Robot.load("3sps-paper")
     sig = [r.singularity_report(_sps_configuration(np.array([10.0, 20.0, z]))).measures["A"].sigma
            for z in (20.0, 10.0, 5.0, 1.0, 0.1)]
-    assert all(a > b for a, b in zip(sig, sig[1:]))
+    assert all(a > b for a, b in zip(sig, sig[1:], strict=False))
     assert sig[-1] / sig[-2] == pytest.approx(0.1, rel=0.01)
 
 
