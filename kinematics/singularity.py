@@ -42,7 +42,11 @@ class SingularityMeasure:
     shape: tuple[int, int]
     """Shape of the matrix."""
     det_sign: int | None
-    """Sign of the determinant where the matrix is square, else None."""
+    """Orientation sign watched along motions, or None. For A (B) it is the sign of
+    det [N K] (det [N M]) where that matrix is square: it equals det(O^T K) (det(O^T M))
+    up to a factor whose sign depends only on the arbitrary orientation of the basis
+    O, so, unlike det A itself, it is a function of the configuration. For N it is
+    always None."""
     threshold: float
     """Threshold on ``sigma``."""
 
@@ -114,15 +118,17 @@ def scaled_blocks(model, Ek: np.ndarray, length: float) -> tuple[np.ndarray, np.
     return Es[:, list(model.active)], Es[:, list(model.passive)], Es[:, list(model.operational)]
 
 
-def _measure(name: str, X: np.ndarray, expected: int, threshold: float, rtol: float) -> SingularityMeasure:
+def _measure(
+    name: str, X: np.ndarray, expected: int, threshold: float, rtol: float, augmented: np.ndarray | None = None
+) -> SingularityMeasure:
     s = np.linalg.svd(X, compute_uv=False) if X.size else np.zeros(0)
     if expected == 0:
         sigma = math.inf
     else:
         sigma = float(s[expected - 1]) if s.size >= expected else 0.0
     det = None
-    if X.shape[0] == X.shape[1] and X.size:
-        det = int(np.sign(np.linalg.det(X)))
+    if augmented is not None and augmented.size and augmented.shape[0] == augmented.shape[1]:
+        det = int(np.sign(np.linalg.det(augmented)))
     return SingularityMeasure(name, sigma, numeric_rank(s, rtol), expected, X.shape, det, threshold)
 
 
@@ -161,7 +167,7 @@ def singularity_report(
     _, A, B = eliminate(M, N, K, rank_N=expected_ranks["N"], n_redundant=n_redundant, method=method, rtol=rtol)
     measures = {
         "N": _measure("N", N, expected_ranks["N"], th["N"], rtol),
-        "A": _measure("A", A, expected_ranks["A"], th["A"], rtol),
-        "B": _measure("B", B, expected_ranks["B"], th["B"], rtol),
+        "A": _measure("A", A, expected_ranks["A"], th["A"], rtol, np.hstack([N, K])),
+        "B": _measure("B", B, expected_ranks["B"], th["B"], rtol, np.hstack([N, M])),
     }
     return SingularityReport(measures, representation_singularities(model, x), L)

@@ -17,13 +17,14 @@ Adjacent links (joint, constraint, or legs meeting at one point) may touch.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from kinematics.topology import ConstraintKind, JointKind, MobileLink, SerialLink
 
-from .collision import CollisionShape, capsule, cylinder, segment_transform, sphere
+from .collision import CollisionShape, ShapeKind, capsule, cylinder, segment_transform, sphere
 from .exceptions import CollisionGeometryError
 from .scene import SceneRobot, base_disc
 
@@ -52,6 +53,22 @@ class RobotGeometry:
     """Pairs of shape names never checked against each other."""
     scale: float
     """Scene length per robot length."""
+
+    @functools.cached_property
+    def bounding_radii(self) -> np.ndarray:
+        """Radius of a ball around each shape's centre containing the shape, (n_shapes,) [scene unit]."""
+        out = []
+        for ls in self.shapes:
+            sh = ls.shape
+            if sh.kind is ShapeKind.SPHERE:
+                out.append(sh.size[0])
+            elif sh.kind in (ShapeKind.CYLINDER, ShapeKind.CAPSULE):
+                out.append(0.5 * sh.size[1] + sh.size[0])
+            elif sh.kind is ShapeKind.BOX:
+                out.append(0.5 * float(np.linalg.norm(sh.size)))
+            else:
+                out.append(float(np.max(np.linalg.norm(sh.mesh.vertices, axis=1))))
+        return np.array(out)
 
     def poses(self, T_world_base: np.ndarray, link_poses: dict[str, np.ndarray]) -> np.ndarray:
         """World poses of the moving shapes, (n_shapes, 4, 4), from ``T_base_link`` per link."""

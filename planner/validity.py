@@ -1,0 +1,312 @@
+"""Validity of states and motions of the robots of a scene (DESIGN.md, "what valid means").
+
+A state (the operational coordinates of every moving robot) is valid when, for every
+robot, the closure equations are solved in its working mode, every joint is inside its
+limits, the scaled smallest singular values of N, A and B are above the robot's
+thresholds, and no link touches an obstacle, another robot or a non-adjacent link of
+its own robot.
+
+A motion between two states is valid when every state checked along it is valid and
+nothing happens in between:
+- the joint solution is continued from state to state (each Newton solve starts from
+  the previous solution) and, at the end, agrees with a fresh solve: no branch jump;
+- the signs of det A and det B (where square) never change: no singularity crossed
+  between checked states even if both sides are above threshold;
+- the checked states are dense enough *in the workspace*: between two of them no point
+  of any link moves more than ``sweep_step`` (half the smallest link radius by default),
+  measured on the link shapes themselves and refined by bisection where needed, so a
+  link cannot jump over an obstacle or another link.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematics.topology import JointKind, SerialLink
+
+from .collision import CollisionWorld, box, capsule, cylinder, load_mesh, mesh_shape, sphere
+from .robot_geometry import RobotGeometry, derive_geometry
+from .scene import Obstacle, Scene, SceneRobot
+
+REASONS = ("closure", "working_mode", "limits", "singular", "collision")
+"""Categories of invalidity, in the order they are checked."""
+
+
+@dataclass
+class JointSolution:
+    """One robot's joint solution at given operational coordinates."""
+
+    x: np.ndarray
+    """Every variable of X, (n_x,) [robot unit, rad]."""
+    converged: bool
+    """Closure equations solved (max|F| <= tolerance)."""
+    residual: float
+    """max|F| [robot unit]."""
+    sigma: dict[str, float]
+    """Scaled r-th singular values of N, A, B."""
+    det_signs: tuple[int, int]
+    """Signs of det A and det B (0 where not square)."""
+    problem: str | None
+    """Why the state is kinematically invalid, or None."""
+    category: str | None
+    """One of REASONS, or None."""
+
+
+class RobotChecker:
+    """Kinematic validity of one scene robot: closure, working mode, limits, singularity."""
+
+    def __init__(self, sr: SceneRobot) -> None:
+        self.scene_robot = sr
+        robot = sr.robot
+        self.model = robot.model
+        self.analysis = robot.analysis
+        m = self.model
+        self.op = np.array(m.operational, dtype=int)
+        self.free = np.array(sorted(set(m.active) | set(m.passive)), dtype=int)
+        self.x_ref = self.analysis.x.copy()
+        self.length = robot.mechanism.length_scale()
+        self.thresholds = dict(sr.thresholds)
+        n = m.n_variables
+        self.lower = np.full(n, -np.inf)
+        self.upper = np.full(n, np.inf)
+        self.cones: list[tuple[int, int, float, str]] = []
+        for link in robot.mechanism.links:
+            if not isinstance(link, SerialLink):
+                continue
+            lim = link.joint.limits
+            for k, comp in enumerate(link.joint.kind.components):
+                i = m.variable(f"{link.name}.{comp}").index
+                if lim.lower and lim.lower[k] is not None:
+                    self.lower[i] = lim.lower[k]
+                if lim.upper and lim.upper[k] is not None:
+                    self.upper[i] = lim.upper[k]
+            cone = sr.cones.get(link.name, lim.cone)
+            if cone is not None and link.joint.kind in (JointKind.U, JointKind.S):
+                self.cones.append((m.variable(f"{link.name}.rx").index, m.variable(f"{link.name}.ry").index,
+                                   math.cos(cone), link.name))
+        for label, (lo, hi) in sr.limits.items():
+            i = m.variable(label).index
+            self.lower[i], self.upper[i] = lo, hi
+        self.labels = [v.label for v in m.variables]
+        ref = self._measure(self.x_ref)
+        self.ref_signs = ref[1]
+
+    # -- kinematics ----------------------------------------------------------------------
+    def _measure(self, x: np.ndarray) -> tuple[dict[str, float], tuple[int, int]]:
+        rep = self.scene_robot.robot.singularity_report(x)
+        ms = rep.measures
+        return ({k: ms[k].sigma for k in "NAB"}, (ms["A"].det_sign or 0, ms["B"].det_sign or 0))
+
+    def solve(self, x_op: np.ndarray, guess: np.ndarray | None = None) -> JointSolution:
+        """Joint solution at operational coordinates ``x_op`` (n_op,), continued from ``guess`` (n_x,)."""
+        from kinematics.assembly import solve_closure
+
+        x0 = (self.x_ref if guess is None else guess).copy()
+        x0[self.op] = x_op
+        res = solve_closure(self.model.f_numeric, self.model.jacobian_numeric, x0, free=self.free,
+                            tol=1e-11, max_iter=30, scale=self.length)
+        x = res.x
+        if not res.converged:
+            return JointSolution(x, False, res.residual, {k: 0.0 for k in "NAB"}, (0, 0),
+                                 f"closure equations not solved (max|F| = {res.residual:.2g})", "closure")
+        sigma, signs = self._measure(x)
+        problem, category = self._problem(x, sigma, signs)
+        return JointSolution(x, True, res.residual, sigma, signs, problem, category)
+
+    def _problem(self, x, sigma, signs) -> tuple[str | None, str | None]:
+        for k in (0, 1):
+            if self.ref_signs[k] and signs[k] and signs[k] != self.ref_signs[k]:
+                return (f"left the working mode: sign of det {'AB'[k]} is {signs[k]:+d}, "
+                        f"{self.ref_signs[k]:+d} at the reference"), "working_mode"
+        bad = np.nonzero((x < self.lower - 1e-12) | (x > self.upper + 1e-12))[0]
+        if bad.size:
+            i = int(bad[0])
+            return (f"joint limit: {self.labels[i]} = {x[i]:.6g} outside [{self.lower[i]:.6g}, "
+                    f"{self.upper[i]:.6g}]"), "limits"
+        for irx, iry, cmin, name in self.cones:
+            c = math.cos(x[irx]) * math.cos(x[iry])
+            if c < cmin:
+                return (f"cone limit: {name} tilted {math.degrees(math.acos(max(-1, min(1, c)))):.2f} deg "
+                        f"> {math.degrees(math.acos(cmin)):.2f} deg"), "limits"
+        for k in "NAB":
+            if sigma[k] < self.thresholds[k]:
+                from kinematics.singularity import KINDS
+
+                return (f"near-singular {k}: sigma = {sigma[k]:.4g} < threshold {self.thresholds[k]:g} "
+                        f"({KINDS[k].split(':')[0]})"), "singular"
+        return None, None
+
+    def same_branch(self, x1: np.ndarray, x2: np.ndarray) -> bool:
+        """Two joint solutions are the same (no branch jump): joint values agree to 1e-6 (scaled)."""
+        d = (x1 - x2)[self.free] / self.model.column_scale(self.length)[self.free]
+        return bool(np.max(np.abs(d)) < 1e-6) if d.size else True
+
+
+def obstacle_shape(o: Obstacle):
+    """The collision shape of a scene obstacle."""
+    if o.shape == "box":
+        return box(o.name, o.size, "obstacles")
+    if o.shape == "cylinder":
+        return cylinder(o.name, o.size[0], o.size[1], "obstacles")
+    if o.shape == "capsule":
+        return capsule(o.name, o.size[0], o.size[1], "obstacles")
+    if o.shape == "sphere":
+        return sphere(o.name, o.size[0], "obstacles")
+    return mesh_shape(o.name, load_mesh(o.file, o.scale), "obstacles")
+
+
+class SceneChecker:
+    """State and motion validity for the robots of a scene that move; the others are posed once."""
+
+    def __init__(self, scene: Scene, moving: list[str] | None = None, *, sweep_step: float | None = None) -> None:
+        self.scene = scene
+        self.moving = [r for r in scene.robots if (r.name in moving if moving is not None else r.task is not None)]
+        self.checkers = {r.name: RobotChecker(r) for r in scene.robots}
+        self.geometry: dict[str, RobotGeometry] = {r.name: derive_geometry(r) for r in scene.robots}
+        shapes = [s.shape for g in self.geometry.values() for s in g.shapes]
+        obstacles = [(obstacle_shape(o), o.T_world_obstacle) for o in scene.obstacles]
+        allowed = [p for g in self.geometry.values() for p in g.allowed_pairs]
+        self.world = CollisionWorld(shapes, obstacles, allowed)
+        radii = [min(sh.shape.size[0] for sh in g.shapes if sh.shape.kind.name in ("CYLINDER", "CAPSULE", "SPHERE"))
+                 for g in self.geometry.values()]
+        self.sweep_step = sweep_step if sweep_step is not None else 0.5 * min(radii)
+        for r in scene.robots:
+            if r not in self.moving:
+                self.pose_robot(r.name, self.checkers[r.name].x_ref)
+        self.dims = [len(r.robot.model.operational) for r in self.moving]
+        self.offsets = np.cumsum([0, *self.dims])
+        self.n_checks = 0
+        self.n_motion_checks = 0
+
+    # -- helpers ------------------------------------------------------------------------------
+    def split(self, x: np.ndarray) -> list[np.ndarray]:
+        """The flat coordinate vector cut into one operational vector per moving robot."""
+        return [x[self.offsets[i]:self.offsets[i + 1]] for i in range(len(self.moving))]
+
+    def shape_poses(self, name: str, x: np.ndarray) -> np.ndarray:
+        """World poses of robot ``name``'s shapes at joint vector ``x``, (n_shapes, 4, 4)."""
+        r = self.scene.robot(name)
+        return self.geometry[name].poses(r.T_world_base, r.robot.model.transforms_numeric(x))
+
+    def pose_robot(self, name: str, x: np.ndarray) -> np.ndarray:
+        poses = self.shape_poses(name, x)
+        self.world.set_group_poses(name, poses)
+        return poses
+
+    def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
+        parts = self.split(x)
+        return [self.checkers[r.name].solve(p, None if guesses is None else guesses[i])
+                for i, (r, p) in enumerate(zip(self.moving, parts, strict=True))]
+
+    # -- states -------------------------------------------------------------------------------
+    def is_valid(self, x: np.ndarray) -> bool:
+        """Validity of one state (the OMPL state validity callback); exact bool."""
+        self.n_checks += 1
+        sols = self.solve_all(np.asarray(x, dtype=float))
+        if any(s.problem or not s.converged for s in sols):
+            return False
+        for r, s in zip(self.moving, sols, strict=True):
+            self.pose_robot(r.name, s.x)
+        return not self.world.in_collision()
+
+    def diagnose(self, x: np.ndarray) -> list[dict]:
+        """Why each moving robot is valid or not at state ``x``: one dict per robot."""
+        sols = self.solve_all(np.asarray(x, dtype=float))
+        for r, s in zip(self.moving, sols, strict=True):
+            if s.converged:
+                self.pose_robot(r.name, s.x)
+        contacts = self.world.contacts(max_pairs=20) if all(s.converged for s in sols) else []
+        clearance = self.world.clearance()
+        out = []
+        for r, s in zip(self.moving, sols, strict=True):
+            mine = [c for c in contacts if any(n.startswith(f"{r.name}/") for n in c)]
+            reasons = [s.problem] if s.problem else []
+            reasons += [f"collision: {a} touches {b}" for a, b in mine]
+            out.append({
+                "name": r.name, "valid": not reasons, "reasons": reasons,
+                "category": s.category or ("collision" if mine else None),
+                "converged": s.converged, "residual": s.residual, "sigma": s.sigma,
+                "clearance": clearance.distance, "closest_pair": list(clearance.pair),
+            })
+        return out
+
+    # -- motions ------------------------------------------------------------------------------
+    def check_motion(self, a: np.ndarray, b: np.ndarray, *, step: float | None = None) -> bool:
+        """Certified validity of the straight segment a -> b (see the module docstring); exact bool."""
+        return self.motion_problem(a, b, step=step) is None
+
+    def motion_problem(self, a: np.ndarray, b: np.ndarray, *, step: float | None = None,
+                       max_depth: int = 12) -> str | None:
+        """None when the segment a -> b is valid, else what is wrong and where (fraction of the segment)."""
+        self.n_motion_checks += 1
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        start = self.solve_all(a)
+        for s in start:
+            if s.problem or not s.converged:
+                return f"at 0: {s.problem}"
+        prev_poses = {r.name: self.shape_poses(r.name, s.x) for r, s in zip(self.moving, start, strict=True)}
+        n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
+        prev_t, prev = 0.0, start
+        stack = [k / n for k in range(n, 0, -1)]
+        depth = {t: 0 for t in stack}
+        while stack:
+            t = stack[-1]
+            x = a + t * (b - a)
+            sols = self.solve_all(x, [s.x for s in prev])
+            problem = None
+            for r, s, p in zip(self.moving, sols, prev, strict=True):
+                if s.problem or not s.converged:
+                    problem = f"{r.name}: {s.problem}"
+                elif any(sp and ss and sp != ss for sp, ss in zip(p.det_signs, s.det_signs, strict=True)):
+                    problem = f"{r.name}: det A or det B changes sign: a singularity is crossed"
+            if problem:
+                return f"at {t:.4f} of the segment: {problem}"
+            poses = {r.name: self.shape_poses(r.name, s.x) for r, s in zip(self.moving, sols, strict=True)}
+            sweep = max(_sweep(prev_poses[k], poses[k], self.geometry[k]) for k in poses)
+            if sweep > self.sweep_step and depth[t] < max_depth:
+                mid = 0.5 * (prev_t + t)
+                depth[mid] = depth[t] + 1
+                stack.append(mid)
+                continue
+            for name, P in poses.items():
+                self.world.set_group_poses(name, P)
+            if self.world.in_collision():
+                pair = self.world.contacts(max_pairs=1)
+                return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
+                    f"at {t:.4f} of the segment: collision"
+            stack.pop()
+            prev_t, prev, prev_poses = t, sols, poses
+        fresh = self.solve_all(b)
+        for r, s, c in zip(self.moving, fresh, prev, strict=True):
+            if not s.converged or not self.checkers[r.name].same_branch(s.x, c.x):
+                return f"{r.name}: the solution continued along the segment differs from a fresh solve at its end"
+        return None
+
+    def operational_step(self) -> float:
+        """Initial spacing of checked states in the (scaled) operational space; bisection refines it."""
+        return 0.05
+
+    def segment_length(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Length of a -> b with lengths divided by each robot's characteristic length (angles in rad)."""
+        d = 0.0
+        for i, r in enumerate(self.moving):
+            m = r.robot.model
+            L = r.robot.mechanism.length_scale()
+            scale = np.array([L if m.variables[j].is_length else 1.0 for j in m.operational])
+            seg = (b - a)[self.offsets[i]:self.offsets[i + 1]] / scale
+            d = max(d, float(np.linalg.norm(seg)))
+        return d
+
+
+def _sweep(P0: np.ndarray, P1: np.ndarray, geometry: RobotGeometry) -> float:
+    """Upper bound of how far any point of any shape moved between poses P0 and P1 [scene unit].
+
+    A point at distance <= rho from a shape's centre moves by at most
+    |dt| + rho * |dR|_2, and |dR|_2 <= |dR|_F.
+    """
+    dt = np.linalg.norm(P1[:, :3, 3] - P0[:, :3, 3], axis=1)
+    dR = np.linalg.norm(P1[:, :3, :3] - P0[:, :3, :3], axis=(1, 2))
+    return float(np.max(dt + geometry.bounding_radii * dR))
