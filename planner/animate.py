@@ -28,7 +28,7 @@ import zmq
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
-from planner.exceptions import PlannerError
+from .exceptions import PlannerError
 
 with warnings.catch_warnings():
     # meshcat 0.3.2 imports the deprecated zmq.eventloop.ioloop when it loads its server.
