@@ -303,7 +303,7 @@ class MechanismBuilder:
                     seen.append(father)
                     father = serial[father].father
         for i, c in enumerate(self._constraints):
-            for k, ref in (("first", c.first), ("second", c.second)):
+            for _k, ref in (("first", c.first), ("second", c.second)):
                 if ref not in names:
                     raise RobotDefinitionError(
                         f"constraint {c.label} names link {ref!r}, which does not exist; "

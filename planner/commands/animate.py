@@ -1,0 +1,50 @@
+"""Play a trajectory file in meshcat: a live viewer, or a self-contained HTML file with --html.
+
+The live viewer prints its URL and runs until Ctrl-C (or SIGTERM); its server is
+stopped on exit. The HTML file plays in a browser with no server and no network.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from ..exceptions import PlannerError
+from ..playback import scene_visuals, write_animation_html
+from ..scene import load_scene
+from ..trajectory import read_trajectory
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``parakin animate``."""
+    p.add_argument("trajectory", metavar="TRAJECTORY", help="trajectory file (.json)")
+    p.add_argument("--scene", help="scene file (default: the one named in the trajectory)")
+    p.add_argument("--html", metavar="FILE", help="write a self-contained HTML file instead of serving")
+    p.add_argument("--seconds", type=float, default=None, help="live viewer: stop after this many seconds")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``parakin animate``."""
+    traj = read_trajectory(args.trajectory)
+    scene_path = Path(args.scene or traj["scene"])
+    if not scene_path.is_file():
+        raise PlannerError(f"{args.trajectory}: scene {str(scene_path)!r} not found (give --scene)")
+    scene = load_scene(scene_path)
+    if args.html:
+        out = write_animation_html(traj, scene, args.html)
+        print(f"wrote {out}")
+        return 0
+    from ..animate import LiveViewer
+
+    shapes, static, keyframes = scene_visuals(scene, traj)
+    with LiveViewer() as viewer:
+        viewer.show(shapes, static, keyframes)
+        print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
+        t0 = time.monotonic()
+        try:
+            while args.seconds is None or time.monotonic() - t0 < args.seconds:
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            pass
+    return 0
