@@ -116,10 +116,13 @@ def derive_geometry(sr: SceneRobot) -> RobotGeometry:
         if isinstance(ln, MobileLink):
             pts = attach[ln.name]
             far = max([float(np.linalg.norm(p)) for p in pts] + [0.0])
+            # the mobile link's own radius is its plate's; by default the plate just covers
+            # its attachment points
+            plate = ln.geometry.radius or (far + default_r)
             if far < 1e-9 or len(ln.variables) < 6:
-                add(sphere(f"{g}/{ln.name}", r * s, g), ln.name, np.eye(4))
+                add(sphere(f"{g}/{ln.name}", plate * s, g), ln.name, np.eye(4))
             else:
-                add(_disc(f"{g}/{ln.name}", (far + r) * s, 0.3 * r * s, g), ln.name, np.eye(4))
+                add(_disc(f"{g}/{ln.name}", max(plate, far) * s, 0.3 * default_r * s, g), ln.name, np.eye(4))
             continue
         if ln.joint.kind is JointKind.P:
             label = f"{ln.name}.z"
