@@ -229,7 +229,7 @@ class SceneChecker:
                 "name": r.name, "valid": not reasons, "reasons": reasons,
                 "category": s.category or ("collision" if mine else None),
                 "converged": s.converged, "residual": s.residual, "sigma": s.sigma,
-                "clearance": clearance.distance, "closest_pair": list(clearance.pair),
+                "clearance": clearance.distance, "closest_pair": list(clearance.pair or ()),
             })
         return out
 
