@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kinematics.singularity import KINDS
 from kinematics.topology import JointKind, SerialLink
 
 from .collision import CollisionWorld, box, capsule, cylinder, load_mesh, mesh_shape, sphere
@@ -117,27 +118,29 @@ class RobotChecker:
         return JointSolution(x, True, res.residual, sigma, signs, problem, category)
 
     def _problem(self, x, sigma, signs) -> tuple[str | None, str | None]:
+        """The first kinematic problem (the hot path stops there), or (None, None)."""
+        for found in self.problems(x, sigma, signs):
+            return found
+        return None, None
+
+    def problems(self, x, sigma, signs):
+        """Every kinematic problem at a solved configuration: yields (message, category)."""
         for k in (0, 1):
             if self.ref_signs[k] and signs[k] and signs[k] != self.ref_signs[k]:
-                return (f"left the working mode: sign of det {'AB'[k]} is {signs[k]:+d}, "
-                        f"{self.ref_signs[k]:+d} at the reference"), "working_mode"
-        bad = np.nonzero((x < self.lower - 1e-12) | (x > self.upper + 1e-12))[0]
-        if bad.size:
-            i = int(bad[0])
-            return (f"joint limit: {self.labels[i]} = {x[i]:.6g} outside [{self.lower[i]:.6g}, "
-                    f"{self.upper[i]:.6g}]"), "limits"
+                yield (f"left the working mode: sign of det {'AB'[k]} is {signs[k]:+d}, "
+                       f"{self.ref_signs[k]:+d} at the reference"), "working_mode"
+        for i in np.nonzero((x < self.lower - 1e-12) | (x > self.upper + 1e-12))[0]:
+            yield (f"joint limit: {self.labels[i]} = {x[i]:.6g} outside [{self.lower[i]:.6g}, "
+                   f"{self.upper[i]:.6g}]"), "limits"
         for irx, iry, cmin, name in self.cones:
             c = math.cos(x[irx]) * math.cos(x[iry])
             if c < cmin:
-                return (f"cone limit: {name} tilted {math.degrees(math.acos(max(-1, min(1, c)))):.2f} deg "
-                        f"> {math.degrees(math.acos(cmin)):.2f} deg"), "limits"
+                yield (f"cone limit: {name} tilted {math.degrees(math.acos(max(-1, min(1, c)))):.2f} deg "
+                       f"> {math.degrees(math.acos(cmin)):.2f} deg"), "limits"
         for k in "NAB":
             if sigma[k] < self.thresholds[k]:
-                from kinematics.singularity import KINDS
-
-                return (f"near-singular {k}: sigma = {sigma[k]:.4g} < threshold {self.thresholds[k]:g} "
-                        f"({KINDS[k].split(':')[0]})"), "singular"
-        return None, None
+                yield (f"near-singular {k}: sigma = {sigma[k]:.4g} < threshold {self.thresholds[k]:g} "
+                       f"({KINDS[k].split(':')[0]})"), "singular"
 
     def same_branch(self, x1: np.ndarray, x2: np.ndarray) -> bool:
         """Two joint solutions are the same (no branch jump): joint values agree to 1e-6 (scaled)."""
@@ -213,21 +216,22 @@ class SceneChecker:
         return not self.world.in_collision()
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
-        """Why each moving robot is valid or not at state ``x``: one dict per robot."""
+        """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
         sols = self.solve_all(np.asarray(x, dtype=float))
         for r, s in zip(self.moving, sols, strict=True):
             if s.converged:
                 self.pose_robot(r.name, s.x)
         contacts = self.world.contacts(max_pairs=20) if all(s.converged for s in sols) else []
-        clearance = self.world.clearance()
         out = []
         for r, s in zip(self.moving, sols, strict=True):
+            checker = self.checkers[r.name]
             mine = [c for c in contacts if any(n.startswith(f"{r.name}/") for n in c)]
-            reasons = [s.problem] if s.problem else []
-            reasons += [f"collision: {a} touches {b}" for a, b in mine]
+            kin = list(checker.problems(s.x, s.sigma, s.det_signs)) if s.converged else [(s.problem, s.category)]
+            reasons = [m for m, _ in kin] + [f"collision: {a} touches {b}" for a, b in mine]
+            clearance = self.world.clearance(groups=[r.name])
             out.append({
                 "name": r.name, "valid": not reasons, "reasons": reasons,
-                "category": s.category or ("collision" if mine else None),
+                "categories": sorted({c for _, c in kin} | ({"collision"} if mine else set())),
                 "converged": s.converged, "residual": s.residual, "sigma": s.sigma,
                 "clearance": clearance.distance, "closest_pair": list(clearance.pair or ()),
             })

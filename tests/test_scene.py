@@ -119,3 +119,18 @@ def test_empty_mesh_is_rejected(tmp_path):
     scene = load_scene(path)
     with pytest.raises(SceneError, match=r"empty\.stl"):
         SceneChecker(scene)
+
+
+def test_check_json_reports_start_and_goal(capsys):
+    """`parakin check --json` on the default scene gives every robot's start and goal as valid, with sigmas."""
+    import json
+
+    from planner.cli import main
+
+    assert main(["check", str(SCENES / "tripod-cell.toml"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {r["name"] for r in out["robots"]} == {"tripod_a", "tripod_b", "stewart"}
+    for r in out["robots"]:
+        for which in ("start", "goal"):
+            assert r[which]["valid"] is True and r[which]["reasons"] == []
+            assert set(r[which]["sigma"]) == {"N", "A", "B"} and r[which]["clearance"] > 0
