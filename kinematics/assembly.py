@@ -102,4 +102,28 @@ def assemble(model, x0: np.ndarray | None = None, *, tol: float = 1e-12, max_ite
             f"(tolerance {tol * L:.3g}); largest residuals: {worst}. Check the geometry "
             f"(leg lengths, strokes) or give a closer [reference] configuration."
         )
+    _check_welds(model, res.x)
     return res
+
+
+def _check_welds(model, x: np.ndarray) -> None:
+    """Refuse a false root of a link-coincidence constraint.
+
+    Its orientation rows (the skew part of E = Rc^T Ri^T Rj) also vanish when E is a
+    half-turn; a true weld has E = I, trace 3. Anything more than 90 deg off is refused.
+    """
+    from .topology import ConstraintKind
+
+    welds = [c for c in model.mechanism.constraints if c.kind is ConstraintKind.LINK]
+    if not welds:
+        return
+    T = model.transforms_numeric(x)
+    for c in welds:
+        E = c.placement.matrix()[:3, :3].T @ T[c.first][:3, :3].T @ T[c.second][:3, :3]
+        if np.trace(E) < 1.0:
+            where = f"{model.mechanism.source}: reference: " if model.mechanism.source else ""
+            raise AssemblyError(
+                f"{where}Newton reached a false root of link constraint {c.label}: the two frames are "
+                f"{np.degrees(np.arccos(np.clip((np.trace(E) - 1) / 2, -1, 1))):.1f} deg apart instead of "
+                f"welded; give a [reference] configuration closer to the welded pose"
+            )

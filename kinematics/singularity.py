@@ -127,7 +127,7 @@ def _measure(
     else:
         sigma = float(s[expected - 1]) if s.size >= expected else 0.0
     det = None
-    if augmented is not None and augmented.size and augmented.shape[0] == augmented.shape[1]:
+    if augmented is not None and X.size and augmented.shape[0] == augmented.shape[1]:
         det = int(np.sign(np.linalg.det(augmented)))
     return SingularityMeasure(name, sigma, numeric_rank(s, rtol), expected, X.shape, det, threshold)
 

@@ -172,3 +172,13 @@ def test_builder_errors_name_the_call():
         b.serial("a", father="base", joint="R", offset=(0, float("nan"), 0))
     with pytest.raises(RobotDefinitionError, match=r"links\[0\]\.joint: unknown joint type 'X'"):
         b.serial("a", father="base", joint="X")
+
+
+def test_false_weld_root_is_refused():
+    """A reference from which Newton reaches a half-turn 'weld' (skew part zero, frames 180 deg apart) is refused."""
+    text = library_path("serial-6r").read_text()
+    without_tool = "\n".join(line for line in text.splitlines() if not line.startswith('"tool.'))
+    robot = Robot(parse_robot(without_tool, source="s6r.toml"))
+    with pytest.raises(AssemblyError, match=r"s6r\.toml: reference: Newton reached a false root of link constraint "
+                       r"flange\(tool, wrist3\): the two frames are 180\.0 deg apart"):
+        robot.analysis  # noqa: B018
