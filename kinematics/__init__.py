@@ -31,4 +31,28 @@ __all__ = [
     "UnknownRobotError", "Variable", "VariableKind", "analyze", "assemble", "eliminate",
     "left_null_space", "library_names", "load_mechanism", "load_robot_file", "parse_robot",
     "singularity_report",
+    "Kernels", "Motion", "MotionStop", "Solution", "Velocities", "WorkingMode",
+    "check_configuration", "forward_kinematics", "forward_velocity", "inverse_kinematics",
+    "inverse_velocity", "load_kernels", "motion_to_dict", "passive_velocity", "simulate_motion",
+    "working_mode",
 ]
+
+# The numeric layer (compiled kernels, solvers, velocities, motion) imports numba; it is
+# loaded on first use so that ``import kinematics`` stays as light as the symbolic core.
+_LAZY = {
+    "Kernels": "kernels", "load_kernels": "kernels",
+    "Solution": "solvers", "WorkingMode": "solvers", "check_configuration": "solvers",
+    "forward_kinematics": "solvers", "inverse_kinematics": "solvers", "working_mode": "solvers",
+    "Velocities": "velocity", "forward_velocity": "velocity", "inverse_velocity": "velocity",
+    "passive_velocity": "velocity",
+    "Motion": "motion", "MotionStop": "motion", "motion_to_dict": "motion",
+    "simulate_motion": "motion",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -233,10 +233,13 @@ def _solve_small(A, b, n):
 
 @njit(cache=True)
 def _sv3(W):
-    """Singular values (s1 >= s2 >= s3) of the 3x3 W[:3, :3], closed form.
+    """Singular values (s1 >= s2 >= s3) of the 3x3 W[:3, :3] in closed form, or ok=False.
 
-    s1, s2 from the eigenvalues of W^T W (trigonometric method), s3 = |det W| / (s1 s2),
-    which keeps s3 accurate to ~eps * s1 even when it is tiny.
+    s1, s2 come from the eigenvalues of W^T W (trigonometric method) and
+    s3 = |det W| / (s1 s2), which stays accurate to ~eps * s1 even when s3 is tiny. The
+    trigonometric method loses accuracy when two eigenvalues nearly coincide
+    (|r| -> 1) or s2 is tiny; then ok is False and the caller uses Jacobi.
+    Returns (ok, s1, s2, s3).
     """
     g00 = W[0, 0] * W[0, 0] + W[1, 0] * W[1, 0] + W[2, 0] * W[2, 0]
     g11 = W[0, 1] * W[0, 1] + W[1, 1] * W[1, 1] + W[2, 1] * W[2, 1]
@@ -251,34 +254,32 @@ def _sv3(W):
     p1 = g01 * g01 + g02 * g02 + g12 * g12
     d0, d1, d2 = g00 - q, g11 - q, g22 - q
     p = math.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1) / 6.0)
-    if p <= 1e-300:
-        lam1 = q
-        lam2 = q
-    else:
-        r = (d0 * (d1 * d2 - g12 * g12) - g01 * (g01 * d2 - g12 * g02)
-             + g02 * (g01 * g12 - d1 * g02)) / (2.0 * p * p * p)
-        r = min(1.0, max(-1.0, r))
-        phi = math.acos(r) / 3.0
-        lam1 = q + 2.0 * p * math.cos(phi)
-        lam3 = q + 2.0 * p * math.cos(phi + 2.0943951023931957)
-        lam2 = 3.0 * q - lam1 - lam3
-    s1 = math.sqrt(max(lam1, 0.0))
-    s2 = math.sqrt(max(lam2, 0.0))
-    s3 = abs(det) / (s1 * s2) if s1 * s2 > 0.0 else 0.0
-    if s3 > s2:  # rounding when s2 and s3 are (nearly) equal
-        s2, s3 = s3, s2
-    return s1, s2, s3
+    if p <= 1e-14 * q:
+        s = math.sqrt(max(q, 0.0))
+        return True, s, s, s
+    r = (d0 * (d1 * d2 - g12 * g12) - g01 * (g01 * d2 - g12 * g02)
+         + g02 * (g01 * g12 - d1 * g02)) / (2.0 * p * p * p)
+    if abs(r) > 0.9:
+        return False, 0.0, 0.0, 0.0
+    phi = math.acos(r) / 3.0
+    lam1 = q + 2.0 * p * math.cos(phi)
+    lam3 = q + 2.0 * p * math.cos(phi + 2.0943951023931957)
+    lam2 = 3.0 * q - lam1 - lam3
+    if not (lam2 > 1e-6 * lam1):
+        return False, 0.0, 0.0, 0.0
+    s1 = math.sqrt(lam1)
+    s2 = math.sqrt(lam2)
+    return True, s1, s2, abs(det) / (s1 * s2)
 
 
 @njit(cache=True)
 def _sv2(W):
-    """Singular values (s1 >= s2) of the 2x2 W[:2, :2], closed form."""
+    """Singular values (s1 >= s2) of the 2x2 W[:2, :2], closed form (no cancellation)."""
     a, b, c, d = W[0, 0], W[0, 1], W[1, 0], W[1, 1]
-    e1 = a * a + b * b + c * c + d * d
-    det = a * d - b * c
-    disc = math.sqrt(max(e1 * e1 - 4.0 * det * det, 0.0))
-    s1 = math.sqrt((e1 + disc) / 2.0)
-    s2 = abs(det) / s1 if s1 > 0.0 else 0.0
+    p = math.sqrt((a + d) * (a + d) + (b - c) * (b - c))
+    q = math.sqrt((a - d) * (a - d) + (b + c) * (b + c))
+    s1 = 0.5 * (p + q)
+    s2 = abs(a * d - b * c) / s1 if s1 > 0.0 else 0.0
     return s1, s2
 
 
@@ -562,7 +563,7 @@ def _null_closed_form(J, RS, CS, PAS, NB_ROWS, NB_COLS, b, m, n, r, O0, col, sva
 
 @njit(cache=True)
 def _eliminate(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV,
-               RANK_N, N_RED, O_REF, O, A, B, Wm, vm, im):
+               RANK_N, N_RED, O_REF, FLIP, O, A, B, Wm, vm, im):
     """Oriented left null space O of the scaled N, A = O^T K, B = O^T M; returns sigma_N.
 
     ``J`` is the unscaled E_k (n_eq, n_x); scaling D_r E_k D_c is applied on the fly.
@@ -624,6 +625,10 @@ def _eliminate(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK
             for t in range(m):
                 O0[NB_ROWS[b, t], col + t] = 1.0
         col += m - r
+    if FLIP < 0 and k0 > 0:
+        # one global sign so that det([N_piv | O]) > 0 in X's own row and column order
+        for i in range(n_eq):
+            O0[i, k0 - 1] = -O0[i, k0 - 1]
     if RANK_N == 0:
         sigma_n = math.inf
     else:
@@ -719,8 +724,9 @@ def _sigma(X, rank, W, s):
     if mm < rank:
         return 0.0
     if dd == 3 and mm == 3:
-        s[0], s[1], s[2] = _sv3(W)
-        return s[rank - 1]
+        ok, s1, s2, s3 = _sv3(W)
+        if ok:
+            return s1 if rank == 1 else (s2 if rank == 2 else s3)
     if dd == 2 and mm == 2:
         s[0], s[1] = _sv2(W)
         return s[rank - 1]
@@ -959,7 +965,7 @@ def _orient(N_piv: np.ndarray, O_b: np.ndarray) -> np.ndarray:
     return O_b
 
 
-def numpy_eliminate(st: KernelStructure, J: np.ndarray, O_ref: np.ndarray | None):
+def numpy_eliminate(st: KernelStructure, J: np.ndarray, O_ref: np.ndarray | None, flip: int = 1):
     """(Es, O, A, B, sigma_N) by numpy's SVD, with the kernels' orientation of O."""
     rs, cs = np.array(st.row_scale), np.array(st.col_scale)
     Es = J * rs[:, None] * cs[None, :]
@@ -981,6 +987,8 @@ def numpy_eliminate(st: KernelStructure, J: np.ndarray, O_ref: np.ndarray | None
     for rows, Ob in blocks:
         O0[np.ix_(rows, range(col, col + Ob.shape[1]))] = Ob
         col += Ob.shape[1]
+    if flip < 0 and k0:
+        O0[:, -1] *= -1
     svals = sorted(svals, reverse=True)
     sigma_n = math.inf if st.rank_N == 0 else (svals[st.rank_N - 1] if len(svals) >= st.rank_N else 0.0)
     M, K = Es[:, list(st.active)], Es[:, list(st.operational)]
@@ -991,6 +999,24 @@ def numpy_eliminate(st: KernelStructure, J: np.ndarray, O_ref: np.ndarray | None
         if O_ref is not None and O.shape[1] and np.linalg.det(O.T @ O_ref) < 0:
             O[:, -1] *= -1
     return Es, O, O.T @ K, O.T @ M, sigma_n
+
+
+def orientation_flip(st: KernelStructure, J: np.ndarray) -> int:
+    """-1 when the block-wise oriented O gives det([N_piv | O]) < 0 in X's order, else 1.
+
+    With this sign, det A and det B have the signs of det [N K] and det [N M] wherever
+    those are square (:mod:`kinematics.singularity`): det [N K] = det [N | O] det(O^T K).
+    """
+    Es, O, _, _, _ = numpy_eliminate(st, J, None)
+    pas = np.array(st.passive, dtype=int)
+    piv = sorted(int(pas[cols[p]]) for (_, cols), pv in zip(st.n_blocks, st.n_block_pivots, strict=True)
+                 for p in pv)
+    if not O.shape[1] or st.n_redundant:
+        return 1
+    Mo = np.hstack([Es[:, piv], O])
+    if Mo.shape[0] != Mo.shape[1]:
+        return 1
+    return -1 if np.linalg.det(Mo) < 0 else 1
 
 
 def numpy_sigma(X: np.ndarray, rank: int) -> float:
@@ -1081,7 +1107,8 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
     mech = model.mechanism
     x_ref = np.array(st.x_ref)
     J_ref = model.jacobian_numeric(x_ref)
-    _, O_ref, A_ref, B_ref, _ = numpy_eliminate(st, J_ref, None)
+    flip = orientation_flip(st, J_ref)
+    _, O_ref, A_ref, B_ref, _ = numpy_eliminate(st, J_ref, None, flip)
     ref_sig = numpy_signature(st, J_ref, A_ref, B_ref)
     ik_rows, ik_nr = _padded(st.ik_blocks, 0)
     ik_cols, ik_nc = _padded(st.ik_blocks, 1)
@@ -1149,6 +1176,7 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
         f"RANK_B = {st.rank_B}",
         f"N_RED = {st.n_redundant}",
         f"O_REF = {_array(O_ref_out, 'float64')}",
+        f"FLIP = {flip}",
         f"X_REF = {_array(x_ref, 'float64')}",
         f"REF_SIG = {_array(ref_sig, 'int64')}",
         f"MB = {mb}",
@@ -1192,7 +1220,10 @@ def _newton(x, rows, nr, cols, nc, nb, params, f, J, fn, Jn):
     res = _rt._norm2(f)
     merit = _rt._scaled_norm(f, RS)
     it = 0
-    while not (res <= tol) and it < max_iter:
+    # Iterate to 1e-2 tol (one more quadratic step is cheap); when rounding stops the
+    # decrease first, the line search ends the loop and ``res <= tol`` decides.
+    tol_stop = 1e-2 * tol
+    while not (res <= tol_stop) and it < max_iter:
         _rt._block_step(J, f, RS, CS, rows, nr, cols, nc, nb, dx, W, G, v)
         t = _rt._step_length(dx, CS, max_step)
         accepted = False
@@ -1240,7 +1271,7 @@ def _finish(x, J, res, it, params, info):
     vm = np.empty((2, MV2))
     im = np.empty((2, MV2), dtype=np.int64)
     sn = _rt._eliminate(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK,
-                        NB_PIV, RANK_N, N_RED, O_REF, O, A, B, Wm, vm, im)
+                        NB_PIV, RANK_N, N_RED, O_REF, FLIP, O, A, B, Wm, vm, im)
     sa = _rt._sigma(A, RANK_A, Wm[0], vm[0])
     sb = _rt._sigma(B, RANK_B, Wm[0], vm[0])
     info[3] = sn
@@ -1359,7 +1390,7 @@ def eliminate(x, Es, O, A, B):
     vm = np.empty((2, MV2))
     im = np.empty((2, MV2), dtype=np.int64)
     return _rt._eliminate(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK,
-                          NB_PIV, RANK_N, N_RED, O_REF, O, A, B, Wm, vm, im)
+                          NB_PIV, RANK_N, N_RED, O_REF, FLIP, O, A, B, Wm, vm, im)
 '''
 
 

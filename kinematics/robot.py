@@ -56,3 +56,22 @@ class Robot:
             thresholds=thresholds,
             method=method,
         )
+
+    @functools.cached_property
+    def kernels(self):
+        """Compiled numeric kernels (:mod:`kinematics.kernels`), from the disk cache when possible."""
+        from .kernels import load_kernels
+
+        return load_kernels(self.model, lambda: self.analysis)
+
+    def inverse_kinematics(self, x_op, guess=None, **options):
+        """Joint values placing the platform at ``x_op`` (:func:`kinematics.solvers.inverse_kinematics`)."""
+        from .solvers import inverse_kinematics
+
+        return inverse_kinematics(self, x_op, guess, **options)
+
+    def forward_kinematics(self, q_a, guess=None, **options):
+        """Platform pose for actuator values ``q_a`` (:func:`kinematics.solvers.forward_kinematics`)."""
+        from .solvers import forward_kinematics
+
+        return forward_kinematics(self, q_a, guess, **options)

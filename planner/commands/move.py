@@ -1,0 +1,122 @@
+"""Simulate a robot's motion through waypoints, stopping before any singularity.
+
+The robot starts at its working-mode reference and follows, piecewise linearly, the
+waypoints of its actuators (--actuators "v1,v2,v3;...") or of its platform's operational
+coordinates (--platform "x,y,z;...", in the order printed by `parakin inspect`; angles in
+degrees unless --radians). Each step predicts with the velocity model and corrects onto
+the closure equations; the motion stops before a singularity of N, A or B, a change of
+working mode, a joint limit or an unreachable target, and says which and where.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from kinematics import Robot
+from kinematics.motion import motion_to_dict, simulate_motion
+from planner.exceptions import PlannerError
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``parakin move``."""
+    p.add_argument("robot", metavar="NAME_OR_FILE", help="library name or robot file")
+    drive = p.add_mutually_exclusive_group(required=True)
+    drive.add_argument("--actuators", metavar="WAYPOINTS",
+                       help='actuator waypoints "v1,v2,...;v1,v2,..." (robot units; R joints in degrees)')
+    drive.add_argument("--platform", metavar="WAYPOINTS",
+                       help='operational waypoints "x,y,z;..." (robot units; angles in degrees)')
+    p.add_argument("--steps", type=int, default=100, metavar="N",
+                   help="number of intervals of the written trajectory (default 100)")
+    p.add_argument("--out", metavar="FILE.json", help="write the trajectory (JSON) to this file")
+    p.add_argument("--radians", action="store_true", help="angles in the waypoints are in radians")
+    p.add_argument("--no-limits", action="store_true", help="do not stop at joint limits")
+    p.add_argument("--threshold", type=float, default=None, metavar="SIGMA",
+                   help="threshold on the scaled singular values of N, A and B (default 1e-3)")
+
+
+def parse_waypoints(text: str, labels: list[str], angle_scale: list[float]) -> np.ndarray:
+    """``"a,b,c;d,e,f"`` as an array (k, n), angles converted with ``angle_scale``."""
+    rows = [r for r in (part.strip() for part in text.split(";")) if r]
+    if not rows:
+        raise PlannerError(f"no waypoint in {text!r}; expected values separated by ',' and waypoints by ';'")
+    out = []
+    for i, row in enumerate(rows):
+        vals = [v.strip() for v in row.split(",")]
+        if len(vals) != len(labels):
+            raise PlannerError(
+                f"waypoint {i + 1} ({row!r}) has {len(vals)} values; expected {len(labels)}: "
+                f"{', '.join(labels)}"
+            )
+        try:
+            nums = [float(v) for v in vals]
+        except ValueError:
+            raise PlannerError(f"waypoint {i + 1} ({row!r}) is not a list of numbers") from None
+        if not all(math.isfinite(v) for v in nums):
+            raise PlannerError(f"waypoint {i + 1} ({row!r}) has non-finite values")
+        out.append([v * s for v, s in zip(nums, angle_scale, strict=True)])
+    return np.array(out)
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and os.replace."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``parakin move``; exit status 0 when the whole path was followed, 1 when it stopped."""
+    if args.steps < 1:
+        raise PlannerError(f"--steps must be >= 1, got {args.steps}")
+    robot = Robot.load(args.robot)
+    m = robot.model
+    drive = "actuators" if args.actuators is not None else "platform"
+    idx = m.active if drive == "actuators" else m.operational
+    variables = [m.variables[i] for i in idx]
+    labels = [v.label for v in variables]
+    scale = [1.0 if (v.is_length or args.radians) else math.pi / 180.0 for v in variables]
+    text = args.actuators if drive == "actuators" else args.platform
+    waypoints = parse_waypoints(text, labels, scale)
+    thresholds = None if args.threshold is None else {"N": args.threshold, "A": args.threshold,
+                                                      "B": args.threshold}
+    motion = simulate_motion(robot, waypoints, drive=drive, samples=args.steps, thresholds=thresholds,
+                             check_limits=not args.no_limits)
+    if args.out:
+        data = motion_to_dict(robot, motion)
+        data["waypoints"] = waypoints.tolist()
+        write_atomic(Path(args.out), json.dumps(data, indent=1) + "\n")
+    unit = robot.mechanism.length_unit
+
+    def fmt(x: np.ndarray) -> str:
+        return ", ".join(
+            f"{v.label} = {x[v.index]:.5g}" if v.is_length else f"{v.label} = {math.degrees(x[v.index]):.4g} deg"
+            for v in variables
+        )
+
+    print(f"robot {robot.name}: {drive} driven through {len(waypoints)} waypoint(s) from the reference "
+          f"(lengths in {unit})")
+    print(f"  start: {fmt(motion.x[0])}")
+    print(f"  end:   {fmt(motion.x[-1])}  (s = {motion.s[-1]:.6g})")
+    lo = np.nanmin(motion.history_sigma, axis=0)
+    print(f"  smallest measures along the motion: sigma_N = {lo[0]:.4g}, sigma_A = {lo[1]:.4g}, "
+          f"sigma_B = {lo[2]:.4g}")
+    print(f"  {motion.steps} steps ({motion.rejected} retried with a smaller step), "
+          f"{len(motion.s)} trajectory samples" + (f" written to {args.out}" if args.out else ""))
+    print(f"  {'COMPLETED' if motion.completed else 'STOPPED'}: {motion.stop.message}")
+    return 0 if motion.completed else 1
