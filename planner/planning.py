@@ -86,6 +86,7 @@ def plan_scene(
     factor: int = 10,
     progress: Callable[[str, float, int], None] | None = None,
     verbose: bool = False,
+    mode: str | None = None,
 ) -> PlanOutcome:
     """Plan every task of ``scene`` together; re-validate the path before returning it.
 
@@ -97,8 +98,20 @@ def plan_scene(
         factor: resolution factor of the independent re-validation.
         progress: ``progress(stage, elapsed_s, count)``.
         verbose: show OMPL's console output.
+        mode: "joint" (this function) or "prioritized" (``prioritized.plan_prioritized``:
+            robots one after another in space-time); default: the scene's ``[planning] mode``.
     """
     settings = scene.planning
+    mode = mode or settings.mode
+    if mode == "prioritized":
+        from .prioritized import plan_prioritized
+
+        return plan_prioritized(scene, planner=planner, time_limit=time_limit, seed=seed, simplify=simplify,
+                                objective=objective, factor=factor, progress=progress, verbose=verbose)
+    if mode != "joint":
+        from .exceptions import PlannerError
+
+        raise PlannerError(f"unknown planning mode {mode!r}; accepted: joint, prioritized")
     planner = planner or settings.planner
     time_limit = settings.time if time_limit is None else time_limit
     seed = settings.seed if seed is None else seed

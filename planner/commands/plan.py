@@ -21,6 +21,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planner", help="RRTConnect (default), RRT, RRTstar, BITstar, PRM, KPIECE1")
     p.add_argument("--time", type=float, help="time limit [s] (default: the scene's)")
     p.add_argument("--seed", type=int, help="random seed (default: the scene's)")
+    p.add_argument("--mode", choices=("joint", "prioritized"),
+                   help="robots together, or one after another in space-time (default: the scene's)")
     p.add_argument("--objective", choices=("length", "margin"), help="path length, or maximise the singularity margin")
     p.add_argument("--no-simplify", action="store_true", help="keep the raw planner path")
     p.add_argument("--out", help="trajectory file (default: out/<scene>.trajectory.json)")
@@ -59,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     outcome = plan_scene(
         scene, planner=args.planner, time_limit=args.time, seed=args.seed,
         simplify=False if args.no_simplify else None, objective=args.objective,
-        progress=progress, verbose=args.verbose,
+        progress=progress, verbose=args.verbose, mode=args.mode,
     )
     progress.done()
     if not outcome.found:
