@@ -6,14 +6,13 @@ robot file) whose functions are compiled by numba with ``cache=True``:
 
 - ``f_eval(x, f)`` and ``fj_eval(x, f, J)``: F (n_eq,) and the non-zero entries of
   E_k (n_eq, n_x) at one state (``J``'s structural zeros are never written);
-- ``ik(x_op, guess, params, x_out, info) -> status``: inverse kinematics (damped Newton
-  on the closure equations, leg by leg: with the platform given the Jacobian of the
-  unknowns is block diagonal) fused with the singularity measures of N, A and B, the
-  working-mode signature and the joint limits, all inside numba;
-- ``fk(q_a, guess, params, x_out, info) -> status``: forward kinematics, same outputs;
-- ``measure(x, params, info) -> status``: the same checks at a given configuration;
-- ``ik_batch`` / ``fk_batch`` / ``measure_batch``: the same over ``(n, ...)`` arrays
-  (parallel over states);
+- ``solve(target, guess, params, x_out, info, mode) -> status``: for mode ``IK``, inverse
+  kinematics (damped Newton on the closure equations, leg by leg: with the platform
+  given the Jacobian of the unknowns is block diagonal) fused with the singularity
+  measures of N, A and B, the working-mode signature and the joint limits, all inside
+  numba; mode ``FK``: forward kinematics, same outputs; mode ``MEASURE``: the checks at
+  a given configuration;
+- ``solve_batch``: the same over ``(n, ...)`` arrays (parallel over states);
 - ``eliminate(x, Es, O, A, B) -> sigma_N``: scaled E_k, O, A = O^T K, B = O^T M (eq. 12-13).
 
 The generated file and its numba cache live in ``$PARAKIN_CACHE/kernels/<key>/`` (default
@@ -27,8 +26,8 @@ Why numba (measured on this machine, 3-SPS, one state, calls from Python): sympy
 both in ~0.5 us, nearly all of it call overhead. A whole inverse kinematics plus the three
 singularity measures costs ~400-700 us with lambdify, numpy's LAPACK SVDs and a Python
 Newton loop (numpy's SVD alone is ~20 us for a 9x6 matrix and numba's np.linalg.svd
-~13 us), against ~2.5 us for ``ik`` (which uses its own Jacobi SVD of the small blocks)
-and ~0.7 us per state in ``ik_batch``. Numba compiles plain Python loops, needs no C
+~13 us), against a few us for ``solve`` (which uses closed forms and a Jacobi SVD for the
+small blocks); see benchmarks/kinematics.py for the measured table. Numba compiles plain Python loops, needs no C
 toolchain and caches its machine code on disk, so a second process pays no compile.
 
 Measures follow :mod:`kinematics.singularity`: D_r E_k D_c with the characteristic length
@@ -112,7 +111,9 @@ I_LIMITS_OK = 10
 """1.0 when every joint limit holds (or limits are not checked)."""
 I_LIMIT = 11
 """Code of the first violated limit (-1: none): a variable index, or n_x + cone index."""
-I_SIGNATURE = 12
+I_FALSE_ROOT = 12
+"""Index of the first link-coincidence constraint met at a false (half-turn) root, -1: none."""
+I_SIGNATURE = 13
 """Start of the working-mode signature: sign det A, sign det B, sign det of each leg block."""
 
 # Bits of the status returned by ik / fk / measure (0: valid).
@@ -120,6 +121,15 @@ S_NOT_CONVERGED = 1
 S_WRONG_MODE = 2
 S_LIMITS = 4
 S_SINGULAR = 8
+S_FALSE_ROOT = 16
+"""F = 0 but a link-coincidence constraint is met by a half-turn, not a weld (always with 1)."""
+
+IK = 0
+"""Mode of ``solve``: inverse kinematics (target = X_op)."""
+FK = 1
+"""Mode of ``solve``: forward kinematics (target = q_a)."""
+MEASURE = 2
+"""Mode of ``solve``: no solve, only the checks at ``guess``."""
 
 DEFAULT_TOL = 1e-10
 """Default tolerance on ||F||_2."""
@@ -1099,11 +1109,33 @@ def _expression_code(model, printer: _Printer) -> tuple[list[str], list[str]]:
     return f_lines, fj_lines
 
 
+def _weld_code(model, printer: _Printer) -> tuple[int, list[str]]:
+    """Number of link-coincidence constraints and the body of weld_eval (trace of E each)."""
+    from .symbolic import _placement_matrix
+    from .topology import ConstraintKind
+
+    welds = [c for c in model.mechanism.constraints if c.kind is ConstraintKind.LINK]
+    if not welds:
+        return 0, ["pass"]
+    exprs = []
+    for c in welds:
+        Rc = _placement_matrix(c.placement)[:3, :3]
+        E = Rc.T * model.transforms[c.first][:3, :3].T * model.transforms[c.second][:3, :3]
+        exprs.append(E[0, 0] + E[1, 1] + E[2, 2])
+    used = sorted(set().union(*(e.free_symbols for e in exprs)), key=lambda s: int(s.name[1:]))
+    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("c"), order="canonical")
+    lines = [f"{s.name} = x[{int(s.name[1:])}]" for s in used]
+    lines += [f"{sym} = {printer.doprint(e)}" for sym, e in subs]
+    lines += [f"w[{i}] = {printer.doprint(e)}" for i, e in enumerate(reduced)]
+    return len(welds), lines
+
+
 def generate_source(model, structure: KernelStructure, key: str) -> str:
     """The text of the kernel module of ``model`` (deterministic)."""
     st = structure
     printer = _Printer({"fully_qualified_modules": True, "standard": "python3"})
     f_lines, fj_lines = _expression_code(model, printer)
+    n_weld, weld_lines = _weld_code(model, printer)
     mech = model.mechanism
     x_ref = np.array(st.x_ref)
     J_ref = model.jacobian_numeric(x_ref)
@@ -1177,6 +1209,10 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
         f"N_RED = {st.n_redundant}",
         f"O_REF = {_array(O_ref_out, 'float64')}",
         f"FLIP = {flip}",
+        f"N_WELD = {n_weld}",
+        "# integers handed to the shared helpers through an array, so that numba types them as",
+        "# int64 and not as literals (which would specialise, and recompile, every helper)",
+        "INTS = np.array([IK_NB, FK_NB, RANK_N, RANK_A, RANK_B, N_RED, FLIP], dtype=np.int64)",
         f"X_REF = {_array(x_ref, 'float64')}",
         f"REF_SIG = {_array(ref_sig, 'int64')}",
         f"MB = {mb}",
@@ -1196,6 +1232,12 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
         '    """F(x) into f (n_eq,) and the non-zero entries of E_k(x) into J (n_eq, n_x)."""',
         *("    " + ln for ln in fj_lines),
         "",
+        "",
+        "@njit(cache=True)",
+        "def weld_eval(x, w):",
+        '    """trace(Rc^T Ri^T Rj) of each link-coincidence constraint into w (3 when welded)."""',
+        *("    " + ln for ln in weld_lines),
+        "",
         _TEMPLATE,
     ]
     return "\n".join(lines).rstrip() + "\n"
@@ -1203,7 +1245,7 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
 
 # The solve-and-measure routines: identical for every robot, they read the constants above.
 _TEMPLATE = '''
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _newton(x, rows, nr, cols, nc, nb, params, f, J, fn, Jn):
     """Damped Newton on the unknown columns of the blocks; returns (||F||_2, iterations, f, J)."""
     tol = params[0]
@@ -1248,7 +1290,7 @@ def _newton(x, rows, nr, cols, nc, nb, params, f, J, fn, Jn):
     return res, it, f, J
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _finish(x, J, res, it, params, info):
     """Fill info (see kinematics.kernels.I_*) and return the status bits."""
     for i in range(info.shape[0]):
@@ -1257,11 +1299,22 @@ def _finish(x, J, res, it, params, info):
     info[2] = it
     info[9] = -1.0
     info[11] = -1.0
-    if not (res <= params[0]):
+    info[12] = -1.0
+    bad = 0
+    if res <= params[0] and N_WELD > 0:
+        # the orientation rows of a link constraint also vanish at half-turns: trace(E) >= 1
+        wv = np.empty(N_WELD)
+        weld_eval(x, wv)
+        for i in range(N_WELD):
+            if not (wv[i] >= 1.0):
+                info[12] = i
+                bad = 16
+                break
+    if not (res <= params[0]) or bad:
         for i in range(3, 8):
             info[i] = np.nan
         info[10] = np.nan
-        return 1
+        return 1 | bad
     info[0] = 1.0
     status = 0
     O = np.empty((N_EQ, max(N_OUT, 1)))
@@ -1271,9 +1324,9 @@ def _finish(x, J, res, it, params, info):
     vm = np.empty((2, MV2))
     im = np.empty((2, MV2), dtype=np.int64)
     sn = _rt._eliminate(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK,
-                        NB_PIV, RANK_N, N_RED, O_REF, FLIP, O, A, B, Wm, vm, im)
-    sa = _rt._sigma(A, RANK_A, Wm[0], vm[0])
-    sb = _rt._sigma(B, RANK_B, Wm[0], vm[0])
+                        NB_PIV, INTS[2], INTS[5], O_REF, INTS[6], O, A, B, Wm, vm, im)
+    sa = _rt._sigma(A, INTS[3], Wm[0], vm[0])
+    sb = _rt._sigma(B, INTS[4], Wm[0], vm[0])
     info[3] = sn
     info[4] = sa
     info[5] = sb
@@ -1282,12 +1335,12 @@ def _finish(x, J, res, it, params, info):
     sig = im[1]
     sig[0] = _rt._square_det_sign(A, Wm[0])
     sig[1] = _rt._square_det_sign(B, Wm[0])
-    _rt._leg_signs(J, IK_ROWS, IK_NR, IK_COLS, IK_NC, IK_NB, sig, 2, Wm[0])
+    _rt._leg_signs(J, IK_ROWS, IK_NR, IK_COLS, IK_NC, INTS[0], sig, 2, Wm[0])
     info[6] = sig[0]
     info[7] = sig[1]
     same = True
     for i in range(N_SIG):
-        info[12 + i] = sig[i]
+        info[13 + i] = sig[i]
         if same and sig[i] != REF_SIG[i]:
             same = False
             info[9] = i
@@ -1308,63 +1361,38 @@ def _finish(x, J, res, it, params, info):
 
 
 @njit(cache=True)
-def ik(x_op, guess, params, x_out, info):
-    """Inverse kinematics from guess (n_x,) for x_op (n_op,); x_out (n_x,), info (N_INFO,); status."""
+def solve(target, guess, params, x_out, info, mode):
+    """One state. mode 0 (IK): target = x_op (n_op,); 1 (FK): target = q_a (n_a,);
+    2 (measure): no solve, the checks at guess. guess (n_x,), x_out (n_x,), info (N_INFO,).
+    Returns the status bits."""
     for i in range(N_X):
         x_out[i] = guess[i]
-    for k in range(OPS.shape[0]):
-        x_out[OPS[k]] = x_op[k]
     fb = np.empty((2, N_EQ))
     Jb = np.zeros((2, N_EQ, N_X))
-    res, it, f, J = _newton(x_out, IK_ROWS, IK_NR, IK_COLS, IK_NC, IK_NB, params, fb[0], Jb[0], fb[1], Jb[1])
+    if mode == 2:
+        fj_eval(x_out, fb[0], Jb[0])
+        return _finish(x_out, Jb[0], _rt._norm2(fb[0]), 0, params, info)
+    if mode == 0:
+        for k in range(OPS.shape[0]):
+            x_out[OPS[k]] = target[k]
+        res, it, f, J = _newton(x_out, IK_ROWS, IK_NR, IK_COLS, IK_NC, INTS[0], params,
+                                fb[0], Jb[0], fb[1], Jb[1])
+    else:
+        for k in range(ACT.shape[0]):
+            x_out[ACT[k]] = target[k]
+        res, it, f, J = _newton(x_out, FK_ROWS, FK_NR, FK_COLS, FK_NC, INTS[1], params,
+                                fb[0], Jb[0], fb[1], Jb[1])
     return _finish(x_out, J, res, it, params, info)
 
 
-@njit(cache=True)
-def fk(q_a, guess, params, x_out, info):
-    """Forward kinematics from guess (n_x,) for q_a (n_a,); x_out (n_x,), info (N_INFO,); status."""
-    for i in range(N_X):
-        x_out[i] = guess[i]
-    for k in range(ACT.shape[0]):
-        x_out[ACT[k]] = q_a[k]
-    fb = np.empty((2, N_EQ))
-    Jb = np.zeros((2, N_EQ, N_X))
-    res, it, f, J = _newton(x_out, FK_ROWS, FK_NR, FK_COLS, FK_NC, FK_NB, params, fb[0], Jb[0], fb[1], Jb[1])
-    return _finish(x_out, J, res, it, params, info)
-
-
-@njit(cache=True)
-def measure(x, params, info):
-    """Residual, singularity measures, working mode and limits at x (n_x,); status."""
-    f = np.empty(N_EQ)
-    J = np.zeros((N_EQ, N_X))
-    fj_eval(x, f, J)
-    return _finish(x, J, _rt._norm2(f), 0, params, info)
-
-
 @njit(cache=True, parallel=True)
-def ik_batch(X_op, G, params, X_out, INFO, ST):
-    """ik over rows: X_op (n, n_op), G (1 or n, n_x), X_out (n, n_x), INFO (n, N_INFO), ST (n,)."""
-    n = X_op.shape[0]
+def solve_batch(T, G, params, X_out, INFO, ST, mode):
+    """solve over rows: T (n, n_target), G (1 or n, n_x), X_out (n, n_x), INFO (n, N_INFO), ST (n,)."""
+    n = X_out.shape[0]
     step = 1 if G.shape[0] == n else 0
+    tstep = 1 if T.shape[0] == n else 0
     for i in prange(n):
-        ST[i] = ik(X_op[i], G[i * step], params, X_out[i], INFO[i])
-
-
-@njit(cache=True, parallel=True)
-def fk_batch(Q_a, G, params, X_out, INFO, ST):
-    """fk over rows: Q_a (n, n_a), G (1 or n, n_x), X_out (n, n_x), INFO (n, N_INFO), ST (n,)."""
-    n = Q_a.shape[0]
-    step = 1 if G.shape[0] == n else 0
-    for i in prange(n):
-        ST[i] = fk(Q_a[i], G[i * step], params, X_out[i], INFO[i])
-
-
-@njit(cache=True, parallel=True)
-def measure_batch(X, params, INFO, ST):
-    """measure over rows: X (n, n_x), INFO (n, N_INFO), ST (n,)."""
-    for i in prange(X.shape[0]):
-        ST[i] = measure(X[i], params, INFO[i])
+        ST[i] = solve(T[i * tstep], G[i * step], params, X_out[i], INFO[i], mode)
 
 
 @njit(cache=True, parallel=True)
@@ -1390,7 +1418,7 @@ def eliminate(x, Es, O, A, B):
     vm = np.empty((2, MV2))
     im = np.empty((2, MV2), dtype=np.int64)
     return _rt._eliminate(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK,
-                          NB_PIV, RANK_N, N_RED, O_REF, FLIP, O, A, B, Wm, vm, im)
+                          NB_PIV, INTS[2], INTS[5], O_REF, INTS[6], O, A, B, Wm, vm, im)
 '''
 
 
@@ -1407,11 +1435,22 @@ def cache_root() -> Path:
 
 
 def _this_source_hash() -> str:
-    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+    h = hashlib.sha256()
+    here = Path(__file__).parent
+    for name in MODEL_SOURCES:
+        h.update(name.encode())
+        h.update((here / name).read_bytes())
+    return h.hexdigest()
+
+
+MODEL_SOURCES = ("kernels.py", "symbolic.py", "rotations.py", "topology.py", "analysis.py",
+                 "assembly.py", "elimination.py", "singularity.py")
+"""Modules whose source shapes a generated file: any change to them gives a new key."""
 
 
 def cache_key(mechanism) -> str:
-    """sha256 of the mechanism's content, the generator (version and source) and numba/sympy."""
+    """sha256 of the mechanism's content, the generator version, the sources that build the
+    model and the kernels (:data:`MODEL_SOURCES`), and the numba and sympy versions."""
     h = hashlib.sha256()
     for part in (repr(mechanism), GENERATOR_VERSION, _this_source_hash(), numba.__version__,
                  sp.__version__):
@@ -1525,6 +1564,10 @@ def prepare_module(model, analysis_fn: Callable[[], object], cache_dir: Path | N
 
 def _import_file(path: Path) -> ModuleType:
     name = path.stem
+    loaded = sys.modules.get(name)
+    if loaded is not None and getattr(loaded, "__file__", None) == str(path):
+        # the module name carries the key: same name, same (verified) content
+        return loaded
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
         raise KinematicsError(f"cannot import kernel module {str(path)!r}")
@@ -1541,19 +1584,20 @@ def _import_file(path: Path) -> ModuleType:
 class Kernels:
     """Compiled kernels of one robot. Build with :func:`load_kernels` (or ``robot.kernels``).
 
-    The compiled functions are attributes taking preallocated outputs (the fastest way to
-    call them from Python; see :meth:`new_outputs`):
+    Compiled functions (numba dispatchers; they take preallocated outputs, the fastest way
+    to call them from Python, see :meth:`new_outputs`):
 
-    - ``ik(x_op, guess, params, x_out, info) -> status``
-    - ``fk(q_a, guess, params, x_out, info) -> status``
-    - ``measure(x, params, info) -> status``
-    - ``ik_batch(X_op, G, params, X_out, INFO, ST)``, ``fk_batch(Q_a, ...)``,
-      ``measure_batch(X, params, INFO, ST)``, ``fj_batch(X, F, E)``
-    - ``f_eval(x, f)``, ``fj_eval(x, f, J)``, ``eliminate(x, Es, O, A, B) -> sigma_N``
+    - ``solve(target, guess, params, x_out, info, mode) -> status`` with mode :data:`IK`
+      (target = X_op), :data:`FK` (target = q_a) or :data:`MEASURE` (checks at ``guess``);
+    - ``solve_batch(T, G, params, X_out, INFO, ST, mode)`` over rows (parallel);
+    - ``f_eval(x, f)``, ``fj_eval(x, f, J)``, ``fj_batch(X, F, E)``,
+      ``eliminate(x, Es, O, A, B) -> sigma_N``.
 
     ``status`` is 0 for a valid state, else a sum of :data:`S_NOT_CONVERGED`,
-    :data:`S_WRONG_MODE`, :data:`S_LIMITS`, :data:`S_SINGULAR`; ``info`` is laid out by
-    the ``I_*`` constants of this module.
+    :data:`S_WRONG_MODE`, :data:`S_LIMITS`, :data:`S_SINGULAR`, :data:`S_FALSE_ROOT`;
+    ``info`` is laid out by the ``I_*`` constants and ``params`` by the ``P_*`` constants
+    of this module. The methods :meth:`ik`, :meth:`fk`, :meth:`measure` and their
+    ``*_batch`` forms are thin Python wrappers around ``solve`` / ``solve_batch``.
     """
 
     def __init__(self, module: ModuleType, structure_names: dict, state: CacheState) -> None:
@@ -1573,17 +1617,43 @@ class Kernels:
         self.col_scale = np.array(module.CS)
         self.limit_names: tuple[str, ...] = structure_names["limits"]
         self.signature_labels: tuple[str, ...] = structure_names["signature"]
-        self.ik = module.ik
-        self.fk = module.fk
-        self.measure = module.measure
-        self.ik_batch = module.ik_batch
-        self.fk_batch = module.fk_batch
-        self.measure_batch = module.measure_batch
+        self.weld_labels: tuple[str, ...] = structure_names["welds"]
+        self.solve = module.solve
+        self.solve_batch = module.solve_batch
         self.fj_batch = module.fj_batch
         self.f_eval = module.f_eval
         self.fj_eval = module.fj_eval
         self.eliminate = module.eliminate
         self.default_params = self.params()
+        self._no_target = np.empty(0)
+        self._no_targets = np.empty((1, 0))
+
+    # -- single states and batches -----------------------------------------------------
+    def ik(self, x_op, guess, params, x_out, info) -> int:
+        """Inverse kinematics: ``solve(x_op, guess, params, x_out, info, IK)``."""
+        return self.solve(x_op, guess, params, x_out, info, IK)
+
+    def fk(self, q_a, guess, params, x_out, info) -> int:
+        """Forward kinematics: ``solve(q_a, guess, params, x_out, info, FK)``."""
+        return self.solve(q_a, guess, params, x_out, info, FK)
+
+    def measure(self, x, params, info) -> int:
+        """Residual, measures, working mode and limits at ``x`` (n_x,) into ``info``."""
+        return self.solve(self._no_target, np.ascontiguousarray(x, dtype=float), params,
+                          np.empty(self.n_x), info, MEASURE)
+
+    def ik_batch(self, X_op, G, params, X_out, INFO, ST) -> None:
+        """IK of every row of X_op (n, n_op) from G (1 or n, n_x) into X_out, INFO, ST (n,)."""
+        self.solve_batch(X_op, G, params, X_out, INFO, ST, IK)
+
+    def fk_batch(self, Q_a, G, params, X_out, INFO, ST) -> None:
+        """FK of every row of Q_a (n, n_a) from G (1 or n, n_x)."""
+        self.solve_batch(Q_a, G, params, X_out, INFO, ST, FK)
+
+    def measure_batch(self, X, params, INFO, ST) -> None:
+        """Checks at every row of X (n, n_x)."""
+        self.solve_batch(self._no_targets, np.ascontiguousarray(X, dtype=float), params,
+                         np.empty_like(X, dtype=float), INFO, ST, MEASURE)
 
     # -- helpers -----------------------------------------------------------------------
     @staticmethod
@@ -1636,15 +1706,17 @@ class Kernels:
         """Description of the limit with code ``code`` (info[I_LIMIT])."""
         return self.limit_names[int(code)]
 
-    def warm_up(self) -> None:
-        """Load (or compile) every single-state kernel once."""
+    def warm_up(self, batch: bool = False) -> None:
+        """Load (or compile) the single-state kernels once, and the batch one if asked."""
         x, info = self.new_outputs()
         p = self.default_params
-        self.measure(self.x_ref, p, info)
         self.ik(self.x_ref[self.operational], self.x_ref, p, x, info)
-        self.fk(self.x_ref[self.active], self.x_ref, p, x, info)
         self.eliminated(self.x_ref)
         self.residual(self.x_ref)
+        if batch:
+            X, INFO = self.new_outputs(1)
+            self.ik_batch(self.x_ref[None, self.operational], self.x_ref[None, :], p, X, INFO,
+                          np.empty(1, dtype=np.int64))
 
 
 def load_kernels(model, analysis=None, *, cache_dir: str | Path | None = None) -> Kernels:
@@ -1712,4 +1784,7 @@ def _names(model, module: ModuleType) -> dict:
     for b in range(int(module.IK_NB)):
         cons = sorted({model.equations[int(r)].constraint for r in rows[b, : nr[b]]})
         sig.append(f"det of the leg block of {', '.join(cons)}")
-    return {"limits": tuple(limits), "signature": tuple(sig)}
+    from .topology import ConstraintKind
+
+    welds = tuple(c.label for c in model.mechanism.constraints if c.kind is ConstraintKind.LINK)
+    return {"limits": tuple(limits), "signature": tuple(sig), "welds": welds}
