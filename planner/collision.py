@@ -710,6 +710,7 @@ class CollisionWorld:
             self._pose_object(shape.name, pose)
             obstacle_names.append(shape.name)
         self._obstacle_names = tuple(obstacle_names)
+        self._obstacle_set = frozenset(obstacle_names)
 
         self._allowed = self._check_allowed(allowed_pairs)
 
@@ -797,6 +798,28 @@ class CollisionWorld:
         if not math.isfinite(r0[3] + r1[3] + r2[3]):
             raise CollisionWorldError(f"pose of {name!r}: translation must be finite, got {T[:3, 3].tolist()}")
         obj.setTranslation(T[:3, 3])
+
+    def pairs_in_collision(self, pairs: Iterable[tuple[int, int]], names: Sequence[str], poses: np.ndarray) -> bool:
+        """Narrow phase on chosen pairs only: True when any pair touches.
+
+        For a broad phase run elsewhere (:mod:`planner.broadphase`): ``names[i]`` is a
+        shape or obstacle, ``poses[i]`` its world pose (ignored for obstacles, which keep
+        theirs); every shape named in ``pairs`` is moved to its pose first. The world's
+        managers are not refitted: call :meth:`set_group_poses` before the next
+        manager-based query.
+        """
+        moved: set[int] = set()
+        obstacles = self._obstacle_set
+        for i, j in pairs:
+            for k in (i, j):
+                if k not in moved and names[k] not in obstacles:
+                    self._pose_object(names[k], poses[k])
+                    moved.add(k)
+            result = _CollisionResult()
+            _collide(self._objects[names[i]], self._objects[names[j]], _FIRST_HIT, result)
+            if result.is_collision:
+                return True
+        return False
 
     # ---- introspection ----------------------------------------------------------------
 

@@ -23,16 +23,22 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
+from kinematics.assembly import solve_closure
+from kinematics.chain import Chain, attached_poses
 from kinematics.singularity import KINDS
 from kinematics.topology import JointKind, SerialLink
 
+from .broadphase import _capsules, close_pairs
 from .collision import CollisionWorld, box, capsule, cylinder, load_mesh, mesh_shape, sphere
 from .robot_geometry import RobotGeometry, derive_geometry
 from .scene import Obstacle, Scene, SceneRobot
 
 REASONS = ("closure", "working_mode", "limits", "singular", "collision")
+MAX_NARROW_PAIRS = 24
+"""Above this many close pairs, FCL's managers check the whole world instead of pair by pair."""
 """Categories of invalidity, in the order they are checked."""
 
 
@@ -57,9 +63,19 @@ class JointSolution:
 
 
 class RobotChecker:
-    """Kinematic validity of one scene robot: closure, working mode, limits, singularity."""
+    """Kinematic validity of one scene robot: closure, working mode, limits, singularity.
 
-    def __init__(self, sr: SceneRobot) -> None:
+    Backends (same semantics): "compiled" solves and measures in the robot's numba
+    kernels (:mod:`kinematics.kernels`: inverse kinematics leg by leg fused with the
+    sigmas of N, A, B and the working-mode signature); "numpy" uses the symbolic
+    model's lambdified F and E_k, a Python damped Newton and the reference singularity
+    report (the baseline of the planning benchmark).
+    """
+
+    def __init__(self, sr: SceneRobot, backend: str = "compiled") -> None:
+        if backend not in ("compiled", "numpy"):
+            raise ValueError(f"backend must be 'compiled' or 'numpy', got {backend!r}")
+        self.backend = backend
         self.scene_robot = sr
         robot = sr.robot
         self.model = robot.model
@@ -94,6 +110,18 @@ class RobotChecker:
         self.labels = [v.label for v in m.variables]
         ref = self._measure(self.x_ref)
         self.ref_signs = ref[1]
+        self.chain = Chain(m)
+        self.cone_rx = np.array([c[0] for c in self.cones], dtype=np.int64)
+        self.cone_ry = np.array([c[1] for c in self.cones], dtype=np.int64)
+        self.cone_cos = np.array([c[2] for c in self.cones])
+        if backend == "compiled":
+            from kinematics import kernels as kn
+
+            self.kn = kn
+            self.kernels = robot.kernels
+            # limits are checked here, with the scene's overrides, not with the robot file's
+            self.params = self.kernels.params(thresholds=self.thresholds, check_limits=False, max_iter=30)
+            self._x, self._info = self.kernels.new_outputs()
 
     # -- kinematics ----------------------------------------------------------------------
     def _measure(self, x: np.ndarray) -> tuple[dict[str, float], tuple[int, int]]:
@@ -103,8 +131,40 @@ class RobotChecker:
 
     def solve(self, x_op: np.ndarray, guess: np.ndarray | None = None) -> JointSolution:
         """Joint solution at operational coordinates ``x_op`` (n_op,), continued from ``guess`` (n_x,)."""
-        from kinematics.assembly import solve_closure
+        if self.backend == "numpy":
+            return self._solve_numpy(x_op, guess)
+        kn, info = self.kn, self._info
+        self.kernels.ik(np.ascontiguousarray(x_op, dtype=float), self.x_ref if guess is None else guess,
+                        self.params, self._x, info)
+        x = self._x.copy()
+        if info[kn.I_CONVERGED] < 0.5 or info[kn.I_FALSE_ROOT] >= 0:
+            return JointSolution(x, False, float(info[kn.I_RESIDUAL]), {k: 0.0 for k in "NAB"}, (0, 0),
+                                 f"closure equations not solved (|F| = {info[kn.I_RESIDUAL]:.2g})", "closure")
+        sigma = {"N": float(info[kn.I_SIGMA_N]), "A": float(info[kn.I_SIGMA_A]), "B": float(info[kn.I_SIGMA_B])}
+        signs = (int(info[kn.I_DET_A]), int(info[kn.I_DET_B]))
+        if info[kn.I_IN_MODE] < 0.5:
+            entry = int(info[kn.I_MODE_ENTRY])
+            what = self.kernels.signature_labels[entry] if 0 <= entry < len(self.kernels.signature_labels) else "?"
+            return JointSolution(x, True, float(info[kn.I_RESIDUAL]), sigma, signs,
+                                 f"left the working mode: the sign of {what} differs from the reference's",
+                                 "working_mode")
+        problem, category = self._problem(x, sigma, signs)
+        return JointSolution(x, True, float(info[kn.I_RESIDUAL]), sigma, signs, problem, category)
 
+    def solve_fast(self, x_op: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray | None:
+        """The hot path: the joint vector when the state is kinematically valid, else None (compiled backend)."""
+        if self.backend == "numpy":
+            s = self._solve_numpy(x_op, guess)
+            return s.x if s.converged and s.problem is None else None
+        status = self.kernels.ik(x_op, self.x_ref if guess is None else guess, self.params, self._x, self._info)
+        if status != 0:  # not converged, false root, working mode or singular (limits are ours)
+            return None
+        x = self._x
+        if not _within_limits(x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
+            return None
+        return x.copy()
+
+    def _solve_numpy(self, x_op: np.ndarray, guess: np.ndarray | None) -> JointSolution:
         x0 = (self.x_ref if guess is None else guess).copy()
         x0[self.op] = x_op
         res = solve_closure(self.model.f_numeric, self.model.jacobian_numeric, x0, free=self.free,
@@ -148,6 +208,17 @@ class RobotChecker:
         return bool(np.max(np.abs(d)) < 1e-6) if d.size else True
 
 
+@numba.njit(cache=True)
+def _within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos):
+    for i in range(x.shape[0]):
+        if x[i] < lo[i] - 1e-12 or x[i] > hi[i] + 1e-12:
+            return False
+    for j in range(cone_rx.shape[0]):
+        if math.cos(x[cone_rx[j]]) * math.cos(x[cone_ry[j]]) < cone_cos[j]:
+            return False
+    return True
+
+
 def obstacle_shape(o: Obstacle):
     """The collision shape of a scene obstacle."""
     if o.shape == "box":
@@ -162,12 +233,20 @@ def obstacle_shape(o: Obstacle):
 
 
 class SceneChecker:
-    """State and motion validity for the robots of a scene that move; the others are posed once."""
+    """State and motion validity for the robots of a scene that move; the others are posed once.
 
-    def __init__(self, scene: Scene, moving: list[str] | None = None, *, sweep_step: float | None = None) -> None:
+    Collisions: a compiled pre-check (:mod:`planner.broadphase`) encloses every shape in a
+    capsule and every obstacle in a box and certifies most free states without FCL;
+    FCL decides whenever an enclosure comes within ``margin`` of another.
+    """
+
+    def __init__(self, scene: Scene, moving: list[str] | None = None, *, sweep_step: float | None = None,
+                 backend: str = "compiled", precheck: bool = True) -> None:
         self.scene = scene
+        self.backend = backend
+        self.precheck = precheck
         self.moving = [r for r in scene.robots if (r.name in moving if moving is not None else r.task is not None)]
-        self.checkers = {r.name: RobotChecker(r) for r in scene.robots}
+        self.checkers = {r.name: RobotChecker(r, backend) for r in scene.robots}
         self.geometry: dict[str, RobotGeometry] = {r.name: derive_geometry(r) for r in scene.robots}
         shapes = [s.shape for g in self.geometry.values() for s in g.shapes]
         obstacles = [(obstacle_shape(o), o.T_world_obstacle) for o in scene.obstacles]
@@ -176,13 +255,82 @@ class SceneChecker:
         radii = [min(sh.shape.size[0] for sh in g.shapes if sh.shape.kind.name in ("CYLINDER", "CAPSULE", "SPHERE"))
                  for g in self.geometry.values()]
         self.sweep_step = sweep_step if sweep_step is not None else 0.5 * min(radii)
-        for r in scene.robots:
-            if r not in self.moving:
-                self.pose_robot(r.name, self.checkers[r.name].x_ref)
+        self._setup_posing()
+        for r in scene.robots:  # every robot at its reference: the static ones stay there
+            self.pose_robot(r.name, self.checkers[r.name].x_ref)
+        self._setup_precheck(shapes, obstacles)
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
         self.n_checks = 0
         self.n_motion_checks = 0
+        self.n_fcl = 0
+
+    def _setup_posing(self) -> None:
+        """Arrays for posing each robot's shapes with one compiled call."""
+        self._pose_args = {}
+        start = 0
+        self._rows = {}
+        for r in self.scene.robots:
+            g = self.geometry[r.name]
+            chain = self.checkers[r.name].chain
+            link = np.array([chain.index[s.link] for s in g.shapes], dtype=np.int64)
+            local = np.ascontiguousarray(np.array([s.T_link_shape for s in g.shapes]))
+            self._pose_args[r.name] = (np.ascontiguousarray(r.T_world_base), float(r.scale), link, local)
+            self._rows[r.name] = slice(start, start + len(g.shapes))
+            start += len(g.shapes)
+        self._P = np.zeros((start, 4, 4))
+
+    def _setup_precheck(self, shapes, obstacles) -> None:
+        """Enclosures for the pre-check: capsules for moving links, boxes for everything static.
+
+        Static: obstacles, every base plate, every shape of a robot without a task.
+        """
+        from .broadphase import enclosure, obstacle_box
+
+        moving_robots = {r.name for r in self.moving}
+        owner = {ls.shape.name: (r.name, ls.link) for r in self.scene.robots for ls in self.geometry[r.name].shapes}
+        base = {r.name: r.robot.mechanism.base for r in self.scene.robots}
+        index = {s.name: i for i, s in enumerate(shapes)}
+
+        def is_moving(name: str) -> bool:
+            robot, link = owner[name]
+            return robot in moving_robots and link != base[robot]
+
+        mov = [s for s in shapes if is_moving(s.name)]
+        enc = [enclosure(s) for s in shapes]
+        self._half = np.array([e.half for e in enc])
+        self._rad = np.array([e.radius for e in enc])
+        self._A = np.zeros((len(shapes), 3))
+        self._B = np.zeros((len(shapes), 3))
+        allowed = self.world.allowed_pairs
+        pairs = [(index[a.name], index[b.name]) for i, a in enumerate(mov) for b in mov[i + 1:]
+                 if frozenset((a.name, b.name)) not in allowed]
+        self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        boxes, box_names = [], []
+        for sh, T in obstacles:
+            boxes.append(obstacle_box(sh, np.asarray(T, dtype=float)))
+            box_names.append(sh.name)
+        for sh in shapes:
+            if not is_moving(sh.name):
+                boxes.append(obstacle_box(sh, self._P[index[sh.name]]))
+                box_names.append(sh.name)
+        self._box_R = np.array([b[0] for b in boxes]).reshape(-1, 3, 3)
+        self._box_c = np.array([b[1] for b in boxes]).reshape(-1, 3)
+        self._box_h = np.array([b[2] for b in boxes]).reshape(-1, 3)
+        self._shape_box = np.array([(index[a.name], k) for a in mov for k, bn in enumerate(box_names)
+                                    if frozenset((a.name, bn)) not in allowed], dtype=np.int64).reshape(-1, 2)
+        self.margin = 1e-9
+        # narrow phase: names and poses numbered like broadphase.close_pairs (shapes, then boxes)
+        self._narrow_names = [s.name for s in shapes] + box_names
+        n = len(shapes)
+        P_all = np.tile(np.eye(4), (n + len(boxes), 1, 1))
+        P_all[:n] = self._P
+        for k, bn in enumerate(box_names):
+            if bn in index:
+                P_all[n + k] = self._P[index[bn]]
+        self._P_all = P_all
+        self._P = P_all[:n]  # a view: posing writes into P_all
+        self._close = np.zeros((MAX_NARROW_PAIRS, 2), dtype=np.int64)
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
@@ -190,14 +338,41 @@ class SceneChecker:
         return [x[self.offsets[i]:self.offsets[i + 1]] for i in range(len(self.moving))]
 
     def shape_poses(self, name: str, x: np.ndarray) -> np.ndarray:
-        """World poses of robot ``name``'s shapes at joint vector ``x``, (n_shapes, 4, 4)."""
-        r = self.scene.robot(name)
-        return self.geometry[name].poses(r.T_world_base, r.robot.model.transforms_numeric(x))
+        """World poses of robot ``name``'s shapes at joint vector ``x``, (n_shapes, 4, 4) (a fresh array)."""
+        T_wb, scale, link, local = self._pose_args[name]
+        out = np.empty((len(link), 4, 4))
+        attached_poses(self.checkers[name].chain.poses_into(np.ascontiguousarray(x, dtype=float)),
+                       T_wb, scale, link, local, out)
+        return out
+
+    def _pose_rows(self, name: str, x: np.ndarray) -> np.ndarray:
+        """Pose robot ``name``'s shapes into the scene-wide pose buffer (no FCL); returns its rows."""
+        T_wb, scale, link, local = self._pose_args[name]
+        rows = self._P[self._rows[name]]
+        attached_poses(self.checkers[name].chain.poses_into(x), T_wb, scale, link, local, rows)
+        return rows
 
     def pose_robot(self, name: str, x: np.ndarray) -> np.ndarray:
-        poses = self.shape_poses(name, x)
-        self.world.set_group_poses(name, poses)
-        return poses
+        """Pose robot ``name``'s shapes in the buffer and in the collision world; returns the poses."""
+        rows = self._pose_rows(name, np.ascontiguousarray(x, dtype=float))
+        self.world.set_group_poses(name, rows)
+        return rows
+
+    def collides(self) -> bool:
+        """Collision verdict for the poses in the buffer: compiled broad phase, FCL narrow phase on close pairs."""
+        if self.precheck:
+            _capsules(self._P, self._half, self._A, self._B)
+            n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
+                            self._shape_box, self.margin, len(self._half), self._close)
+            if n == 0:
+                return False
+            if n <= MAX_NARROW_PAIRS:
+                self.n_fcl += 1
+                return self.world.pairs_in_collision(self._close[:n].tolist(), self._narrow_names, self._P_all)
+        self.n_fcl += 1
+        for r in self.moving:
+            self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
+        return self.world.in_collision()
 
     def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
         parts = self.split(x)
@@ -208,12 +383,13 @@ class SceneChecker:
     def is_valid(self, x: np.ndarray) -> bool:
         """Validity of one state (the OMPL state validity callback); exact bool."""
         self.n_checks += 1
-        sols = self.solve_all(np.asarray(x, dtype=float))
-        if any(s.problem or not s.converged for s in sols):
-            return False
-        for r, s in zip(self.moving, sols, strict=True):
-            self.pose_robot(r.name, s.x)
-        return not self.world.in_collision()
+        x = np.asarray(x, dtype=float)
+        for i, r in enumerate(self.moving):
+            q = self.checkers[r.name].solve_fast(np.ascontiguousarray(x[self.offsets[i]:self.offsets[i + 1]]))
+            if q is None:
+                return False
+            self._pose_rows(r.name, q)
+        return not self.collides()
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
         """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
@@ -227,6 +403,8 @@ class SceneChecker:
             checker = self.checkers[r.name]
             mine = [c for c in contacts if any(n.startswith(f"{r.name}/") for n in c)]
             kin = list(checker.problems(s.x, s.sigma, s.det_signs)) if s.converged else [(s.problem, s.category)]
+            if s.converged and s.category == "working_mode" and not any(c == "working_mode" for _, c in kin):
+                kin.insert(0, (s.problem, s.category))
             reasons = [m for m, _ in kin] + [f"collision: {a} touches {b}" for a, b in mine]
             clearance = self.world.clearance(groups=[r.name])
             out.append({
@@ -276,8 +454,10 @@ class SceneChecker:
                 stack.append(mid)
                 continue
             for name, P in poses.items():
-                self.world.set_group_poses(name, P)
-            if self.world.in_collision():
+                self._P[self._rows[name]] = P
+            if self.collides():
+                for name, P in poses.items():
+                    self.world.set_group_poses(name, P)
                 pair = self.world.contacts(max_pairs=1)
                 return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
                     f"at {t:.4f} of the segment: collision"
