@@ -89,7 +89,7 @@ def test_compiled_f_and_ek_agree_with_lambdify(robots, name):
 
 @pytest.mark.parametrize("name", ["3sps-paper", "6ups", "delta"])
 def test_measures_match_singularity_report(robots, name):
-    """Compiled sigma_N, sigma_A, sigma_B match singularity_report to 1e-9 and the det signs equal its det [N K], det [N M] signs."""
+    """Compiled sigma_N, A, B match singularity_report to 1e-9, det signs equal its det [N K], det [N M] signs."""
     r = robots(name)
     k = r.kernels
     _, info = k.new_outputs()
@@ -133,7 +133,8 @@ def test_small_closed_forms_match_numpy():
             if ok:
                 sn = np.linalg.svd(W, compute_uv=False)
                 assert np.max(np.abs(np.array(s) - sn)) <= 1e-12 * sn[0]
-            assert abs(kn._sigma(W, 3, np.empty((3, 3)), np.empty(3)) - np.linalg.svd(W, compute_uv=False)[2]) <= 1e-13 * np.linalg.norm(W)
+            smin = kn._sigma(W, 3, np.empty((3, 3)), np.empty(3))
+            assert abs(smin - np.linalg.svd(W, compute_uv=False)[2]) <= 1e-13 * np.linalg.norm(W)
     for sv in [(1, 1), (1, 1 + 1e-9), (1, 1e-7)]:
         W = rot(2) @ np.diag(sv) @ rot(2)
         np.testing.assert_allclose(kn._sv2.py_func(W), np.linalg.svd(W, compute_uv=False), rtol=0, atol=1e-15)
