@@ -87,6 +87,8 @@ def plan_scene(
     progress: Callable[[str, float, int], None] | None = None,
     verbose: bool = False,
     mode: str | None = None,
+    robots: list[str] | None = None,
+    backend: str = "compiled",
 ) -> PlanOutcome:
     """Plan every task of ``scene`` together; re-validate the path before returning it.
 
@@ -98,6 +100,11 @@ def plan_scene(
         factor: resolution factor of the independent re-validation.
         progress: ``progress(stage, elapsed_s, count)``.
         verbose: show OMPL's console output.
+        robots: plan only these robots (each needs a task); the others stay at their
+            task's start (or reference when they have no task). Default: every robot
+            with a task.
+        backend: "compiled" (default) or "numpy", the validity checker's implementation
+            (same semantics; "numpy" is the benchmark's baseline).
         mode: "joint" (this function) or "prioritized" (``prioritized.plan_prioritized``:
             robots one after another in space-time); default: the scene's ``[planning] mode``.
     """
@@ -119,7 +126,15 @@ def plan_scene(
     objective = objective or settings.objective
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    checker = SceneChecker(scene)
+    if robots is not None:
+        from .exceptions import PlannerError
+
+        for name in robots:
+            sr = next((r for r in scene.robots if r.name == name), None)
+            if sr is None or sr.task is None:
+                raise PlannerError(f"robot {name!r} is not a robot with a task in scene {scene.name!r}; "
+                                   f"robots with a task: {[r.name for r in scene.robots if r.task]}")
+    checker = SceneChecker(scene, moving=robots, backend=backend)
     timings["setup_s"] = time.perf_counter() - t0
     moving = checker.moving
     if not moving:

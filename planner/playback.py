@@ -12,7 +12,8 @@ import numpy as np
 
 from .animate import Keyframes, VisualShape, record_scene, write_html
 from .collision import ShapeKind
-from .robot_geometry import derive_geometry
+from .revalidate import rest_configuration
+from .robot_geometry import derive_geometry, obstacle_shape
 from .scene import Scene
 
 _FRAME_AXIS = 0.05  # [fraction of the robot's characteristic length] length of the frame triads
@@ -37,8 +38,6 @@ def scene_visuals(scene: Scene, traj: dict | None = None, *, paths: bool = True)
     Returns:
         (shapes, static_poses, keyframes or None).
     """
-    from .validity import obstacle_shape
-
     shapes: list[VisualShape] = []
     static: dict[str, np.ndarray] = {}
     for o in scene.obstacles:
@@ -82,7 +81,7 @@ def scene_visuals(scene: Scene, traj: dict | None = None, *, paths: bool = True)
                     shapes.append(VisualShape.line(f"paths/{sr.name}", pts, sr.color, _margin_colors(margin)))
                     static[f"paths/{sr.name}"] = np.eye(4)
         else:
-            lp = m.transforms_numeric(sr.robot.analysis.x)
+            lp = m.transforms_numeric(rest_configuration(sr))
             P = g.poses(sr.T_world_base, lp)
             for j, path in enumerate(names):
                 static[path] = P[j]

@@ -30,7 +30,8 @@ from kinematics.assembly import solve_closure
 from kinematics.topology import JointKind, SerialLink
 
 from .collision import CollisionWorld
-from .robot_geometry import derive_geometry
+from .exceptions import PlannerError
+from .robot_geometry import derive_geometry, obstacle_shape
 from .scene import Scene, SceneRobot
 
 RESIDUAL_TOL = 1e-9
@@ -63,6 +64,20 @@ class ValidationReport:
         }
 
 
+def rest_configuration(sr: SceneRobot) -> np.ndarray:
+    """Where a robot that does not move stays: its task's start if it has one, else its assembled reference."""
+    x = sr.robot.analysis.x.copy()
+    if sr.task is None:
+        return x
+    m = sr.robot.model
+    x[list(m.operational)] = [sr.task.start[m.variables[i].label] for i in m.operational]
+    res = solve_closure(m.f_numeric, m.jacobian_numeric, x, free=sorted(set(m.active) | set(m.passive)),
+                        tol=1e-13, max_iter=100, scale=sr.robot.mechanism.length_scale())
+    if not res.converged:
+        raise PlannerError(f"robot {sr.name!r}: its task's start does not assemble (max|F| = {res.residual:.3g})")
+    return res.x
+
+
 def _limit_table(sr: SceneRobot) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, float, str]]]:
     m = sr.robot.model
     lo = np.full(m.n_variables, -np.inf)
@@ -91,7 +106,7 @@ def revalidate(
 ) -> ValidationReport:
     """Re-check trajectories ``robots`` (the "robots" entries of a trajectory file) in ``scene``.
 
-    Every robot of the scene without an entry stays at its assembled reference.
+    Every robot of the scene without an entry stays where :func:`rest_configuration` puts it.
     """
     rep = ValidationReport(factor=factor)
     entries = {r["name"]: r for r in robots}
@@ -100,8 +115,6 @@ def revalidate(
             rep.add(f"robot {name!r} of the trajectory is not in the scene")
             return rep
     geoms = {r.name: derive_geometry(r) for r in scene.robots}
-    from .validity import obstacle_shape  # shapes of obstacles are data, not hot-path logic
-
     world = CollisionWorld(
         [s.shape for g in geoms.values() for s in g.shapes],
         [(obstacle_shape(o), o.T_world_obstacle) for o in scene.obstacles],
@@ -113,7 +126,7 @@ def revalidate(
         if sr.name in entries:
             moving.append(sr)
         else:
-            fixed[sr.name] = sr.robot.analysis.x
+            fixed[sr.name] = rest_configuration(sr)
             link_poses = sr.robot.model.transforms_numeric(fixed[sr.name])
             world.set_group_poses(sr.name, geoms[sr.name].poses(sr.T_world_base, link_poses))
     # per robot: stored steps as arrays

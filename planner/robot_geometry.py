@@ -24,9 +24,19 @@ import numpy as np
 
 from kinematics.topology import ConstraintKind, JointKind, MobileLink, SerialLink
 
-from .collision import CollisionShape, ShapeKind, capsule, cylinder, segment_transform, sphere
+from .collision import (
+    CollisionShape,
+    ShapeKind,
+    box,
+    capsule,
+    cylinder,
+    load_mesh,
+    mesh_shape,
+    segment_transform,
+    sphere,
+)
 from .exceptions import CollisionGeometryError
-from .scene import SceneRobot, base_disc
+from .scene import Obstacle, SceneRobot, base_disc
 
 
 @dataclass(frozen=True)
@@ -188,3 +198,16 @@ def derive_geometry(sr: SceneRobot) -> RobotGeometry:
             if la == lb or frozenset((la, lb)) in adjacent:
                 allowed.append(frozenset((a.shape.name, b.shape.name)))
     return RobotGeometry(g, tuple(shapes), tuple(allowed), s)
+
+
+def obstacle_shape(o: Obstacle):
+    """The collision shape of a scene obstacle."""
+    if o.shape == "box":
+        return box(o.name, o.size, "obstacles")
+    if o.shape == "cylinder":
+        return cylinder(o.name, o.size[0], o.size[1], "obstacles")
+    if o.shape == "capsule":
+        return capsule(o.name, o.size[0], o.size[1], "obstacles")
+    if o.shape == "sphere":
+        return sphere(o.name, o.size[0], "obstacles")
+    return mesh_shape(o.name, load_mesh(o.file, o.scale), "obstacles")

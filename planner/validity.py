@@ -32,9 +32,10 @@ from kinematics.singularity import KINDS
 from kinematics.topology import JointKind, SerialLink
 
 from .broadphase import _capsules, close_pairs
-from .collision import CollisionWorld, box, capsule, cylinder, load_mesh, mesh_shape, sphere
-from .robot_geometry import RobotGeometry, derive_geometry
-from .scene import Obstacle, Scene, SceneRobot
+from .collision import CollisionWorld
+from .revalidate import rest_configuration
+from .robot_geometry import RobotGeometry, derive_geometry, obstacle_shape
+from .scene import Scene, SceneRobot
 
 REASONS = ("closure", "working_mode", "limits", "singular", "collision")
 MAX_NARROW_PAIRS = 24
@@ -219,19 +220,6 @@ def _within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos):
     return True
 
 
-def obstacle_shape(o: Obstacle):
-    """The collision shape of a scene obstacle."""
-    if o.shape == "box":
-        return box(o.name, o.size, "obstacles")
-    if o.shape == "cylinder":
-        return cylinder(o.name, o.size[0], o.size[1], "obstacles")
-    if o.shape == "capsule":
-        return capsule(o.name, o.size[0], o.size[1], "obstacles")
-    if o.shape == "sphere":
-        return sphere(o.name, o.size[0], "obstacles")
-    return mesh_shape(o.name, load_mesh(o.file, o.scale), "obstacles")
-
-
 class SceneChecker:
     """State and motion validity for the robots of a scene that move; the others are posed once.
 
@@ -246,6 +234,7 @@ class SceneChecker:
         self.backend = backend
         self.precheck = precheck
         self.moving = [r for r in scene.robots if (r.name in moving if moving is not None else r.task is not None)]
+        self._moving_names = [r.name for r in self.moving]
         self.checkers = {r.name: RobotChecker(r, backend) for r in scene.robots}
         self.geometry: dict[str, RobotGeometry] = {r.name: derive_geometry(r) for r in scene.robots}
         shapes = [s.shape for g in self.geometry.values() for s in g.shapes]
@@ -256,8 +245,8 @@ class SceneChecker:
                  for g in self.geometry.values()]
         self.sweep_step = sweep_step if sweep_step is not None else 0.5 * min(radii)
         self._setup_posing()
-        for r in scene.robots:  # every robot at its reference: the static ones stay there
-            self.pose_robot(r.name, self.checkers[r.name].x_ref)
+        for r in scene.robots:  # the robots that do not move stay at their rest configuration
+            self.pose_robot(r.name, self.checkers[r.name].x_ref if r in self.moving else rest_configuration(r))
         self._setup_precheck(shapes, obstacles)
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
@@ -372,7 +361,7 @@ class SceneChecker:
         self.n_fcl += 1
         for r in self.moving:
             self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
-        return self.world.in_collision()
+        return self.world.in_collision(groups=self._moving_names)
 
     def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
         parts = self.split(x)
@@ -397,7 +386,8 @@ class SceneChecker:
         for r, s in zip(self.moving, sols, strict=True):
             if s.converged:
                 self.pose_robot(r.name, s.x)
-        contacts = self.world.contacts(max_pairs=20) if all(s.converged for s in sols) else []
+        solved = all(s.converged for s in sols)
+        contacts = self.world.contacts(groups=self._moving_names, max_pairs=20) if solved else []
         out = []
         for r, s in zip(self.moving, sols, strict=True):
             checker = self.checkers[r.name]
@@ -458,7 +448,7 @@ class SceneChecker:
             if self.collides():
                 for name, P in poses.items():
                     self.world.set_group_poses(name, P)
-                pair = self.world.contacts(max_pairs=1)
+                pair = self.world.contacts(groups=self._moving_names, max_pairs=1)
                 return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
                     f"at {t:.4f} of the segment: collision"
             stack.pop()

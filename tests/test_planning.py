@@ -10,10 +10,9 @@ import pytest
 from planner.cli import main
 from planner.collision import CollisionWorld
 from planner.planning import plan_scene, write_trajectory
-from planner.robot_geometry import derive_geometry
+from planner.robot_geometry import derive_geometry, obstacle_shape
 from planner.scene import load_scene
 from planner.trajectory import TrajectoryFileError, read_trajectory
-from planner.validity import obstacle_shape
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 

@@ -10,9 +10,9 @@ from planner.collision import CollisionWorld
 from planner.planning import SPEED, plan_scene, write_trajectory
 from planner.prioritized import plan_prioritized
 from planner.revalidate import revalidate
-from planner.robot_geometry import derive_geometry
+from planner.robot_geometry import derive_geometry, obstacle_shape
 from planner.scene import load_scene
-from planner.validity import SceneChecker, obstacle_shape
+from planner.validity import SceneChecker
 
 # The floor tripod moves its platform across the common axis at 0.25 m; the ceiling
 # tripod (same base triangle, upside down, 0.66 m up) lowers its platform on that axis

@@ -1,0 +1,176 @@
+"""Planning benchmark: success rate, planning times and validity-check throughput per shipped scene.
+
+For every shipped scene (every task planned jointly) and for the narrow passage of
+tripod-cell alone (tripod_a through its window, the other robots at their starts), plan
+with N seeds using the compiled validity checker, then with the plain-numpy checker of
+the same semantics (lambdified F and E_k, Python Newton, numpy SVDs) as the baseline, in
+the same run. Prints a table: success, median and 90th-percentile search time, the
+simplification time, validity checks per second, and where the checker's time goes.
+
+    python benchmarks/planning.py [--seeds 20] [--baseline-seeds 5] [--time 30] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+# this folder holds benchmarks/kinematics.py, which must not shadow the kinematics package
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import numpy as np  # noqa: E402
+
+from planner import validity  # noqa: E402
+from planner.planning import plan_scene, task_vector  # noqa: E402
+from planner.scene import load_scene  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = [  # (label, scene file, robots planned or None for every task)
+    ("tripod-cell: tripod_a window", "tripod-cell.toml", ["tripod_a"]),
+    ("tripod-cell: all 3 robots", "tripod-cell.toml", None),
+    ("stewart-window", "stewart-window.toml", None),
+    ("delta-pair", "delta-pair.toml", None),
+]
+
+
+class Timers:
+    """Wall time spent in the checker's stages, by wrapping them (benchmark only)."""
+
+    def __init__(self) -> None:
+        self.t = defaultdict(float)
+        self.patched = []
+
+    def wrap(self, owner, name, stage):
+        original = getattr(owner, name)
+        timers = self.t
+
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                timers[stage] += time.perf_counter() - t0
+
+        setattr(owner, name, timed)
+        self.patched.append((owner, name, original))
+
+    def restore(self) -> None:
+        for owner, name, original in reversed(self.patched):
+            setattr(owner, name, original)
+        self.patched.clear()
+
+
+def percentile(values, q):
+    return float(np.percentile(values, q)) if values else float("nan")
+
+
+def run_case(label, scene, robots, backend, seeds, time_limit):
+    rows = []
+    for seed in range(seeds):
+        timers = Timers()
+        timers.wrap(validity.SceneChecker, "is_valid", "is_valid")
+        timers.wrap(validity.RobotChecker, "solve_fast", "kinematics")
+        timers.wrap(validity.RobotChecker, "solve", "kinematics")
+        timers.wrap(validity.RobotChecker, "_measure", "singularity")
+        timers.wrap(validity.SceneChecker, "collides", "collision")
+        try:
+            t0 = time.perf_counter()
+            out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend, factor=10)
+            wall = time.perf_counter() - t0
+        finally:
+            timers.restore()
+        checks = out.checker.n_checks if out.checker else 0
+        rows.append({
+            "found": out.found, "search_s": out.timings.get("planning_s", float("nan")),
+            "simplify_s": out.timings.get("simplify_s", 0.0), "wall_s": wall, "checks": checks,
+            "is_valid_s": timers.t["is_valid"], "kinematics_s": timers.t["kinematics"],
+            "singularity_s": timers.t["singularity"], "collision_s": timers.t["collision"],
+        })
+    found = [r for r in rows if r["found"]]
+    search = [r["search_s"] for r in found]
+    tot = sum(r["kinematics_s"] + r["collision_s"] for r in rows) or float("nan")
+    sing = sum(r["singularity_s"] for r in rows)
+    return {
+        "case": label, "backend": backend, "seeds": seeds, "success": len(found),
+        "search_median_s": statistics.median(search) if search else float("nan"),
+        "search_p90_s": percentile(search, 90),
+        "simplify_median_s": statistics.median([r["simplify_s"] for r in found]) if found else float("nan"),
+        "checks_per_s": sum(r["checks"] for r in rows) / max(sum(r["is_valid_s"] for r in rows), 1e-12),
+        "share_kinematics": (sum(r["kinematics_s"] for r in rows) - sing) / tot,
+        "share_singularity": sing / tot,
+        "share_collision": sum(r["collision_s"] for r in rows) / tot,
+    }
+
+
+def single_state_us(scene, robot, backend, n=3000):
+    """Median-of-5 time of one state check of ``robot`` alone near its start [us]."""
+    checker = validity.SceneChecker(scene, moving=[robot], backend=backend)
+    sr = scene.robot(robot)
+    a, b = task_vector(sr, "start"), task_vector(sr, "goal")
+    rng = np.random.default_rng(0)
+    xs = [a + (b - a) * rng.uniform() for _ in range(n)]
+    checker.is_valid(a)
+    runs = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for x in xs:
+            checker.is_valid(x)
+        runs.append((time.perf_counter() - t0) / n * 1e6)
+    return statistics.median(runs)
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, default=20)
+    p.add_argument("--baseline-seeds", type=int, default=5)
+    p.add_argument("--time", type=float, default=30.0, help="time limit per plan [s]")
+    p.add_argument("--json", help="write the rows to this file")
+    args = p.parse_args()
+    results = []
+    for label, file, robots in CASES:
+        path = ROOT / "scenes" / file
+        if not path.is_file():
+            print(f"skipping {label}: {path} not found")
+            continue
+        scene = load_scene(path)
+        for backend, seeds in (("compiled", args.seeds), ("numpy", args.baseline_seeds)):
+            if seeds <= 0:
+                continue
+            print(f"{label} [{backend}] x{seeds} ...", flush=True)
+            results.append(run_case(label, scene, robots, backend, seeds, args.time))
+    scene = load_scene(ROOT / "scenes" / "tripod-cell.toml")
+    single = {b: single_state_us(scene, "tripod_a", b, n=3000 if b == "compiled" else 300)
+              for b in ("compiled", "numpy")}
+    head = (f"{'case':<30} {'checker':<9} {'solved':>7} {'median s':>9} {'p90 s':>8} {'simplify s':>10} "
+            f"{'checks/s':>10} {'kin':>5} {'sing':>5} {'coll':>5}")
+    print()
+    print(head)
+    print("-" * len(head))
+    for r in results:
+        print(f"{r['case']:<30} {r['backend']:<9} {r['success']:>3}/{r['seeds']:<3} {r['search_median_s']:>9.3f} "
+              f"{r['search_p90_s']:>8.3f} {r['simplify_median_s']:>10.3f} {r['checks_per_s']:>10.0f} "
+              f"{r['share_kinematics']:>5.0%} {r['share_singularity']:>5.0%} {r['share_collision']:>5.0%}")
+    print()
+    print("kin/sing/coll: share of the checker's time in kinematics, singularity measures and collisions")
+    print("(the compiled kernels fuse the singularity measures into the inverse kinematics: counted in kin).")
+    print(f"one 3-SPS state check in tripod-cell (tripod_a alone): compiled {single['compiled']:.1f} us "
+          f"({1e6 / single['compiled']:.0f} checks/s), numpy {single['numpy']:.1f} us "
+          f"({1e6 / single['numpy']:.0f} checks/s): {single['numpy'] / single['compiled']:.1f}x")
+    for label in {r["case"] for r in results}:
+        c = next((r for r in results if r["case"] == label and r["backend"] == "compiled"), None)
+        n = next((r for r in results if r["case"] == label and r["backend"] == "numpy"), None)
+        if c and n and c["search_median_s"] == c["search_median_s"] and n["search_median_s"] > 0:
+            print(f"{label}: median search time ratio numpy/compiled = "
+                  f"{n['search_median_s'] / c['search_median_s']:.1f}x")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"rows": results, "single_state_us": single}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
