@@ -89,7 +89,7 @@ from .planning import SPEED, STEP, PlanOutcome, _spaces, task_vector
 from .revalidate import revalidate
 from .scene import Scene, SceneRobot
 from .trajectory import FORMAT, VERSION
-from .validity import JointSolution, SceneChecker
+from .validity import JointSolution, SceneChecker, _sweep
 
 HORIZON = 3.0
 """T_max of robot k: durations of the earlier robots + HORIZON x its straight-line duration at SPEED."""
@@ -101,13 +101,6 @@ TIME_WEIGHT = SPEED
 """OMPL's time coordinate is TIME_WEIGHT x t: one second weighs like SPEED characteristic lengths."""
 TABLE_STEP = STEP / 4
 """Spacing of the joint tables that pose earlier robots (scaled operational space)."""
-
-
-def _sweep(P0: np.ndarray, P1: np.ndarray, radii: np.ndarray) -> float:
-    """Bound of how far a point of any shape moved between poses P0 and P1: |dt| + rho |dR|_F [scene unit]."""
-    dt = np.linalg.norm(P1[:, :3, 3] - P0[:, :3, 3], axis=1)
-    dR = np.linalg.norm(P1[:, :3, :3] - P0[:, :3, :3], axis=(1, 2))
-    return float(np.max(dt + radii * dR))
 
 
 @dataclass

@@ -165,6 +165,19 @@ class RobotChecker:
             return None
         return x.copy()
 
+    def solve_step(self, x_op: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray | None, tuple[int, int]]:
+        """Motion checks: (joint vector or None when invalid, orientation signs), continued from ``guess``."""
+        if self.backend == "numpy":
+            s = self._solve_numpy(x_op, guess)
+            return (s.x if s.converged and s.problem is None else None), s.det_signs
+        kn, info = self.kn, self._info
+        status = self.kernels.ik(x_op, guess, self.params, self._x, info)
+        signs = (int(info[kn.I_DET_A]), int(info[kn.I_DET_B]))
+        if status != 0 or not _within_limits(self._x, self.lower, self.upper, self.cone_rx, self.cone_ry,
+                                              self.cone_cos):
+            return None, signs
+        return self._x.copy(), signs
+
     def _solve_numpy(self, x_op: np.ndarray, guess: np.ndarray | None) -> JointSolution:
         x0 = (self.x_ref if guess is None else guess).copy()
         x0[self.op] = x_op
@@ -419,44 +432,50 @@ class SceneChecker:
         for s in start:
             if s.problem or not s.converged:
                 return f"at 0: {s.problem}"
-        prev_poses = {r.name: self.shape_poses(r.name, s.x) for r, s in zip(self.moving, start, strict=True)}
+        names = self._moving_names
+        prev_x = [s.x for s in start]
+        prev_signs = [s.det_signs for s in start]
+        prev_poses = [self.shape_poses(n, x) for n, x in zip(names, prev_x, strict=True)]
         n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
-        prev_t, prev = 0.0, start
+        prev_t = 0.0
         stack = [k / n for k in range(n, 0, -1)]
         depth = {t: 0 for t in stack}
         while stack:
             t = stack[-1]
             x = a + t * (b - a)
-            sols = self.solve_all(x, [s.x for s in prev])
-            problem = None
-            for r, s, p in zip(self.moving, sols, prev, strict=True):
-                if s.problem or not s.converged:
-                    problem = f"{r.name}: {s.problem}"
-                elif any(sp and ss and sp != ss for sp, ss in zip(p.det_signs, s.det_signs, strict=True)):
-                    problem = f"{r.name}: det A or det B changes sign: a singularity is crossed"
-            if problem:
-                return f"at {t:.4f} of the segment: {problem}"
-            poses = {r.name: self.shape_poses(r.name, s.x) for r, s in zip(self.moving, sols, strict=True)}
-            sweep = max(_sweep(prev_poses[k], poses[k], self.geometry[k]) for k in poses)
+            xs, signs = [], []
+            for i, name in enumerate(names):
+                checker = self.checkers[name]
+                part = np.ascontiguousarray(x[self.offsets[i]:self.offsets[i + 1]])
+                q, sg = checker.solve_step(part, prev_x[i])
+                if q is None:  # ask the full solver what is wrong, for the message
+                    return f"at {t:.4f} of the segment: {name}: {checker.solve(part, prev_x[i]).problem}"
+                if any(p and c and p != c for p, c in zip(prev_signs[i], sg, strict=True)):
+                    return f"at {t:.4f} of the segment: {name}: det A or det B changes sign: a singularity is crossed"
+                xs.append(q)
+                signs.append(sg)
+            poses = [self.shape_poses(nm, q) for nm, q in zip(names, xs, strict=True)]
+            sweep = max(_sweep(p0, p1, self.geometry[nm].bounding_radii)
+                        for p0, p1, nm in zip(prev_poses, poses, names, strict=True))
             if sweep > self.sweep_step and depth[t] < max_depth:
                 mid = 0.5 * (prev_t + t)
                 depth[mid] = depth[t] + 1
                 stack.append(mid)
                 continue
-            for name, P in poses.items():
-                self._P[self._rows[name]] = P
+            for nm, P in zip(names, poses, strict=True):
+                self._P[self._rows[nm]] = P
             if self.collides():
-                for name, P in poses.items():
-                    self.world.set_group_poses(name, P)
-                pair = self.world.contacts(groups=self._moving_names, max_pairs=1)
+                for nm, P in zip(names, poses, strict=True):
+                    self.world.set_group_poses(nm, P)
+                pair = self.world.contacts(groups=names, max_pairs=1)
                 return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
                     f"at {t:.4f} of the segment: collision"
             stack.pop()
-            prev_t, prev, prev_poses = t, sols, poses
+            prev_t, prev_x, prev_signs, prev_poses = t, xs, signs, poses
         fresh = self.solve_all(b)
-        for r, s, c in zip(self.moving, fresh, prev, strict=True):
-            if not s.converged or not self.checkers[r.name].same_branch(s.x, c.x):
-                return f"{r.name}: the solution continued along the segment differs from a fresh solve at its end"
+        for nm, s, q in zip(names, fresh, prev_x, strict=True):
+            if not s.converged or not self.checkers[nm].same_branch(s.x, q):
+                return f"{nm}: the solution continued along the segment differs from a fresh solve at its end"
         return None
 
     def operational_step(self) -> float:
@@ -475,12 +494,20 @@ class SceneChecker:
         return d
 
 
-def _sweep(P0: np.ndarray, P1: np.ndarray, geometry: RobotGeometry) -> float:
+@numba.njit(cache=True)
+def _sweep(P0: np.ndarray, P1: np.ndarray, radii: np.ndarray) -> float:
     """Upper bound of how far any point of any shape moved between poses P0 and P1 [scene unit].
 
     A point at distance <= rho from a shape's centre moves by at most
     |dt| + rho * |dR|_2, and |dR|_2 <= |dR|_F.
     """
-    dt = np.linalg.norm(P1[:, :3, 3] - P0[:, :3, 3], axis=1)
-    dR = np.linalg.norm(P1[:, :3, :3] - P0[:, :3, :3], axis=(1, 2))
-    return float(np.max(dt + geometry.bounding_radii * dR))
+    worst = 0.0
+    for i in range(P0.shape[0]):
+        dt = 0.0
+        dr = 0.0
+        for a in range(3):
+            dt += (P1[i, a, 3] - P0[i, a, 3]) ** 2
+            for b in range(3):
+                dr += (P1[i, a, b] - P0[i, a, b]) ** 2
+        worst = max(worst, math.sqrt(dt) + radii[i] * math.sqrt(dr))
+    return worst
