@@ -84,7 +84,10 @@ P_MAX_STEP = 5
 """Largest Newton step per unknown, in scaled units (rad, or length / L)."""
 P_CHECK_LIMITS = 6
 """1.0 to check joint limits, 0.0 to skip them."""
-N_PARAMS = 7
+P_MEASURE = 7
+"""1.0 to compute the singularity measures and the working-mode signature, 0.0 to skip
+them (then those info entries are nan and the status has no S_WRONG_MODE / S_SINGULAR)."""
+N_PARAMS = 8
 
 # Layout of the ``info`` array written by ik / fk / measure.
 I_CONVERGED = 0
@@ -239,6 +242,33 @@ def _solve_small(A, b, n):
         b[2] = (c02 * b0 + (a01 * a20 - a00 * a21) * b1 + (a00 * a11 - a01 * a10) * b2) / det
         return True
     return _lu_solve(A, b, n)
+
+
+@njit(cache=True)
+def _solve3s(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):
+    """Solve a 3x3 system given by its entries (adjugate); returns (ok, y0, y1, y2)."""
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    sc = max(abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12), abs(a20), abs(a21), abs(a22))
+    if not (abs(det) > 1e-14 * sc * sc * sc):
+        return False, 0.0, 0.0, 0.0
+    inv = 1.0 / det
+    return (True,
+            (c00 * b0 + (a02 * a21 - a01 * a22) * b1 + (a01 * a12 - a02 * a11) * b2) * inv,
+            (c01 * b0 + (a00 * a22 - a02 * a20) * b1 + (a02 * a10 - a00 * a12) * b2) * inv,
+            (c02 * b0 + (a01 * a20 - a00 * a21) * b1 + (a00 * a11 - a01 * a10) * b2) * inv)
+
+
+@njit(cache=True)
+def _solve2s(a00, a01, a10, a11, b0, b1):
+    """Solve a 2x2 system given by its entries; returns (ok, y0, y1)."""
+    det = a00 * a11 - a01 * a10
+    sc = max(abs(a00), abs(a01), abs(a10), abs(a11))
+    if not (abs(det) > 1e-14 * sc * sc):
+        return False, 0.0, 0.0
+    return True, (a11 * b0 - a01 * b1) / det, (a00 * b1 - a10 * b0) / det
 
 
 @njit(cache=True)
@@ -1130,12 +1160,47 @@ def _weld_code(model, printer: _Printer) -> tuple[int, list[str]]:
     return len(welds), lines
 
 
+def _fast_step_code(st: KernelStructure) -> tuple[bool, list[str]]:
+    """Straight-line Newton step of the IK when every leg block is square with size <= 3.
+
+    Rows are scaled by D_r and columns by D_c as in the generic step (the constants are
+    baked in); returns (available, body lines of ``_ik_fast_step(J, f, dx) -> ok``).
+    """
+    blocks = [(r, c) for r, c in st.ik_blocks if c]
+    if not blocks or any(len(r) != len(c) or len(c) > 3 for r, c in blocks):
+        return False, ["return False"]
+    rs, cs = st.row_scale, st.col_scale
+    lines = ["for i in range(N_X):", "    dx[i] = 0.0"]
+    for b, (rows, cols) in enumerate(blocks):
+        n = len(rows)
+        lines.append(f"# leg block {b}: rows {list(rows)}, columns {list(cols)}")
+        args = []
+        for i, r in enumerate(rows):
+            for j, c in enumerate(cols):
+                lines.append(f"a{i}{j} = J[{r}, {c}] * {rs[r] * cs[c]!r}")
+                args.append(f"a{i}{j}")
+        for i, r in enumerate(rows):
+            lines.append(f"b{i} = -f[{r}] * {rs[r]!r}")
+        rhs = [f"b{i}" for i in range(n)]
+        ys = [f"y{j}" for j in range(n)]
+        if n == 1:
+            lines += ["if a00 == 0.0:", "    return False", "y0 = b0 / a00"]
+        else:
+            lines.append(f"ok, {', '.join(ys)} = _rt._solve{n}s({', '.join(args + rhs)})")
+            lines += ["if not ok:", "    return False"]
+        for j, c in enumerate(cols):
+            lines.append(f"dx[{c}] = y{j} * {cs[c]!r}")
+    lines.append("return True")
+    return True, lines
+
+
 def generate_source(model, structure: KernelStructure, key: str) -> str:
     """The text of the kernel module of ``model`` (deterministic)."""
     st = structure
     printer = _Printer({"fully_qualified_modules": True, "standard": "python3"})
     f_lines, fj_lines = _expression_code(model, printer)
     n_weld, weld_lines = _weld_code(model, printer)
+    fast, fast_lines = _fast_step_code(structure)
     mech = model.mechanism
     x_ref = np.array(st.x_ref)
     J_ref = model.jacobian_numeric(x_ref)
@@ -1210,6 +1275,7 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
         f"O_REF = {_array(O_ref_out, 'float64')}",
         f"FLIP = {flip}",
         f"N_WELD = {n_weld}",
+        f"IK_FAST = {fast}",
         "# integers handed to the shared helpers through an array, so that numba types them as",
         "# int64 and not as literals (which would specialise, and recompile, every helper)",
         "INTS = np.array([IK_NB, FK_NB, RANK_N, RANK_A, RANK_B, N_RED, FLIP], dtype=np.int64)",
@@ -1234,6 +1300,12 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
         "",
         "",
         "@njit(cache=True)",
+        "def _ik_fast_step(J, f, dx):",
+        '    """Newton step of the inverse kinematics, leg block by leg block (False: singular)."""',
+        *("    " + ln for ln in fast_lines),
+        "",
+        "",
+        "@njit(cache=True)",
         "def weld_eval(x, w):",
         '    """trace(Rc^T Ri^T Rj) of each link-coincidence constraint into w (3 when welded)."""',
         *("    " + ln for ln in weld_lines),
@@ -1246,13 +1318,11 @@ def generate_source(model, structure: KernelStructure, key: str) -> str:
 # The solve-and-measure routines: identical for every robot, they read the constants above.
 _TEMPLATE = '''
 @njit(cache=True, inline="always")
-def _newton(x, rows, nr, cols, nc, nb, params, f, J, fn, Jn):
+def _newton(x, rows, nr, cols, nc, nb, params, f, J, fn, Jn, Wn, vn, fast):
     """Damped Newton on the unknown columns of the blocks; returns (||F||_2, iterations, f, J)."""
     tol = params[0]
     max_iter = int(params[1])
     max_step = params[5]
-    Wn = np.empty((2, MB, MB))
-    vn = np.empty((3, MV))
     W = Wn[0]
     G = Wn[1]
     v = vn[0]
@@ -1266,7 +1336,8 @@ def _newton(x, rows, nr, cols, nc, nb, params, f, J, fn, Jn):
     # decrease first, the line search ends the loop and ``res <= tol`` decides.
     tol_stop = 1e-2 * tol
     while not (res <= tol_stop) and it < max_iter:
-        _rt._block_step(J, f, RS, CS, rows, nr, cols, nc, nb, dx, W, G, v)
+        if not (fast and _ik_fast_step(J, f, dx)):
+            _rt._block_step(J, f, RS, CS, rows, nr, cols, nc, nb, dx, W, G, v)
         t = _rt._step_length(dx, CS, max_step)
         accepted = False
         for _ in range(30):
@@ -1291,8 +1362,9 @@ def _newton(x, rows, nr, cols, nc, nb, params, f, J, fn, Jn):
 
 
 @njit(cache=True, inline="always")
-def _finish(x, J, res, it, params, info):
+def _finish(x, J, res, it, params, info, ws):
     """Fill info (see kinematics.kernels.I_*) and return the status bits."""
+    O, A, B, Wm, vm, im, wv = ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
     for i in range(info.shape[0]):
         info[i] = 0.0
     info[1] = res
@@ -1303,7 +1375,6 @@ def _finish(x, J, res, it, params, info):
     bad = 0
     if res <= params[0] and N_WELD > 0:
         # the orientation rows of a link constraint also vanish at half-turns: trace(E) >= 1
-        wv = np.empty(N_WELD)
         weld_eval(x, wv)
         for i in range(N_WELD):
             if not (wv[i] >= 1.0):
@@ -1317,12 +1388,12 @@ def _finish(x, J, res, it, params, info):
         return 1 | bad
     info[0] = 1.0
     status = 0
-    O = np.empty((N_EQ, max(N_OUT, 1)))
-    A = np.empty((N_OUT, OPS.shape[0]))
-    B = np.empty((N_OUT, ACT.shape[0]))
-    Wm = np.empty((6, MM, MM))
-    vm = np.empty((2, MV2))
-    im = np.empty((2, MV2), dtype=np.int64)
+    if params[7] == 0.0:
+        for i in range(3, 10):
+            info[i] = np.nan
+        for i in range(N_SIG):
+            info[13 + i] = np.nan
+        return _limits_into(x, params, info, status)
     sn = _rt._eliminate(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK,
                         NB_PIV, INTS[2], INTS[5], O_REF, INTS[6], O, A, B, Wm, vm, im)
     sa = _rt._sigma(A, INTS[3], Wm[0], vm[0])
@@ -1348,6 +1419,11 @@ def _finish(x, J, res, it, params, info):
         info[8] = 1.0
     else:
         status |= 2
+    return _limits_into(x, params, info, status)
+
+
+@njit(cache=True, inline="always")
+def _limits_into(x, params, info, status):
     if params[6] != 0.0:
         code = _rt._limit_code(x, LO, HI, CONE_RX, CONE_RY, CONE_COS)
     else:
@@ -1360,29 +1436,42 @@ def _finish(x, J, res, it, params, info):
     return status
 
 
+@njit(cache=True, inline="always")
+def _workspace():
+    """Scratch arrays of one solve (allocated once per call, or once per chunk of a batch)."""
+    return (np.empty((2, N_EQ)), np.zeros((2, N_EQ, N_X)), np.empty((2, MB, MB)), np.empty((3, MV)),
+            np.empty((N_EQ, max(N_OUT, 1))), np.empty((N_OUT, OPS.shape[0])),
+            np.empty((N_OUT, ACT.shape[0])), np.empty((6, MM, MM)), np.empty((2, MV2)),
+            np.empty((2, MV2), dtype=np.int64), np.empty(max(N_WELD, 1)))
+
+
+@njit(cache=True, inline="always")
+def _solve_ws(target, guess, params, x_out, info, mode, ws):
+    fb, Jb, Wn, vn = ws[0], ws[1], ws[2], ws[3]
+    for i in range(N_X):
+        x_out[i] = guess[i]
+    if mode == 2:
+        fj_eval(x_out, fb[0], Jb[0])
+        return _finish(x_out, Jb[0], _rt._norm2(fb[0]), 0, params, info, ws)
+    if mode == 0:
+        for k in range(OPS.shape[0]):
+            x_out[OPS[k]] = target[k]
+        res, it, f, J = _newton(x_out, IK_ROWS, IK_NR, IK_COLS, IK_NC, INTS[0], params,
+                                fb[0], Jb[0], fb[1], Jb[1], Wn, vn, IK_FAST)
+    else:
+        for k in range(ACT.shape[0]):
+            x_out[ACT[k]] = target[k]
+        res, it, f, J = _newton(x_out, FK_ROWS, FK_NR, FK_COLS, FK_NC, INTS[1], params,
+                                fb[0], Jb[0], fb[1], Jb[1], Wn, vn, False)
+    return _finish(x_out, J, res, it, params, info, ws)
+
+
 @njit(cache=True)
 def solve(target, guess, params, x_out, info, mode):
     """One state. mode 0 (IK): target = x_op (n_op,); 1 (FK): target = q_a (n_a,);
     2 (measure): no solve, the checks at guess. guess (n_x,), x_out (n_x,), info (N_INFO,).
     Returns the status bits."""
-    for i in range(N_X):
-        x_out[i] = guess[i]
-    fb = np.empty((2, N_EQ))
-    Jb = np.zeros((2, N_EQ, N_X))
-    if mode == 2:
-        fj_eval(x_out, fb[0], Jb[0])
-        return _finish(x_out, Jb[0], _rt._norm2(fb[0]), 0, params, info)
-    if mode == 0:
-        for k in range(OPS.shape[0]):
-            x_out[OPS[k]] = target[k]
-        res, it, f, J = _newton(x_out, IK_ROWS, IK_NR, IK_COLS, IK_NC, INTS[0], params,
-                                fb[0], Jb[0], fb[1], Jb[1])
-    else:
-        for k in range(ACT.shape[0]):
-            x_out[ACT[k]] = target[k]
-        res, it, f, J = _newton(x_out, FK_ROWS, FK_NR, FK_COLS, FK_NC, INTS[1], params,
-                                fb[0], Jb[0], fb[1], Jb[1])
-    return _finish(x_out, J, res, it, params, info)
+    return _solve_ws(target, guess, params, x_out, info, mode, _workspace())
 
 
 @njit(cache=True, parallel=True)
@@ -1391,8 +1480,11 @@ def solve_batch(T, G, params, X_out, INFO, ST, mode):
     n = X_out.shape[0]
     step = 1 if G.shape[0] == n else 0
     tstep = 1 if T.shape[0] == n else 0
-    for i in prange(n):
-        ST[i] = solve(T[i * tstep], G[i * step], params, X_out[i], INFO[i], mode)
+    chunk = 64
+    for c in prange((n + chunk - 1) // chunk):
+        ws = _workspace()
+        for i in range(c * chunk, min(n, (c + 1) * chunk)):
+            ST[i] = _solve_ws(T[i * tstep], G[i * step], params, X_out[i], INFO[i], mode, ws)
 
 
 @njit(cache=True, parallel=True)
@@ -1663,8 +1755,9 @@ class Kernels:
         thresholds: dict[str, float] | None = None,
         max_step: float = DEFAULT_MAX_STEP,
         check_limits: bool = True,
+        measure: bool = True,
     ) -> np.ndarray:
-        """The ``params`` array (N_PARAMS,) of ik / fk / measure."""
+        """The ``params`` array (N_PARAMS,) of ``solve`` (see the ``P_*`` constants)."""
         from .singularity import DEFAULT_THRESHOLD
 
         th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
@@ -1672,6 +1765,7 @@ class Kernels:
         p[P_TOL], p[P_MAX_ITER], p[P_MAX_STEP] = tol, max_iter, max_step
         p[P_TH_N], p[P_TH_A], p[P_TH_B] = th["N"], th["A"], th["B"]
         p[P_CHECK_LIMITS] = 1.0 if check_limits else 0.0
+        p[P_MEASURE] = 1.0 if measure else 0.0
         return p
 
     def new_outputs(self, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
