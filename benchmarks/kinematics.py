@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import statistics
 import sys
@@ -211,7 +210,8 @@ class ClosedForm3SPS:
         o /= np.linalg.norm(o, axis=-1, keepdims=True)
         A = -o
         b = (o * u).sum(axis=-1)
-        return sigma_n, np.linalg.svd(A, compute_uv=False)[-1], np.abs(b).min(), np.sign(np.linalg.det(A)), np.sign(b.prod())
+        sigma_a = np.linalg.svd(A, compute_uv=False)[-1]
+        return sigma_n, sigma_a, np.abs(b).min(), np.sign(np.linalg.det(A)), np.sign(b.prod())
 
     def ik_batch(self, P):
         v = P[:, None, :] - self.a[None]
@@ -381,7 +381,8 @@ def bench_robot(name: str, quick: bool) -> list[dict]:
 
 def table(rows: list[dict]) -> str:
     out = []
-    header = f"{'robot':<12} {'stage':<15} {'mode':<7} {'parakin':>10} {'lambdify-numpy':>15} {'closed-form':>12} {'x lambdify':>11} {'x closed':>9}"
+    header = (f"{'robot':<12} {'stage':<15} {'mode':<7} {'parakin':>10} {'lambdify-numpy':>15} "
+              f"{'closed-form':>12} {'x lambdify':>11} {'x closed':>9}")
     out.append(header)
     out.append("-" * len(header))
     keys = sorted({(r["robot"], r["stage"], r["mode"]) for r in rows},
@@ -404,7 +405,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", metavar="FILE", help="write {'rows': [...]} to FILE")
     ap.add_argument("--quick", action="store_true", help="fewer states and repeats")
+    ap.add_argument("--threads", type=int, default=None, help="numba threads for the batch mode")
     args = ap.parse_args(argv)
+    if args.threads:
+        import numba
+
+        numba.set_num_threads(args.threads)
     names = [n for n in ("3sps-paper", "6ups") if n in library_names()]
     t0 = time.time()
     rows = []
@@ -413,7 +419,8 @@ def main(argv: list[str] | None = None) -> int:
     import numba
 
     print(f"per-state times [us], median of repeats; numba {numba.__version__}, "
-          f"{numba.config.NUMBA_NUM_THREADS} threads, load average {os.getloadavg()[0]:.2f}")
+          f"{numba.get_num_threads()} threads for batches, {os.cpu_count()} CPUs, "
+          f"load average {os.getloadavg()[0]:.2f}")
     print(table(rows))
     print(f"({time.time() - t0:.0f} s)")
     if args.json:

@@ -17,18 +17,22 @@ robot file) whose functions are compiled by numba with ``cache=True``:
 
 The generated file and its numba cache live in ``$PARAKIN_CACHE/kernels/<key>/`` (default
 ``~/.cache/parakin/kernels/<key>/``) where ``key`` is the sha256 of the mechanism's
-content, the generator version, this file's source and the numba and sympy versions. A
+content, the generator version, the sources that shape the generated code
+(:data:`MODEL_SOURCES`) and the numba and sympy versions. A
 ``meta.json`` next to it records the sha256 of the generated source; a file that is
 missing, unreadable, garbled or whose hash does not match is regenerated, never trusted.
 
-Why numba (measured on this machine, 3-SPS, one state, calls from Python): sympy.lambdify
-(numpy) evaluates F in ~10 us and E_k (9x18) in ~25 us; the compiled ``fj_eval`` gives
-both in ~0.5 us, nearly all of it call overhead. A whole inverse kinematics plus the three
-singularity measures costs ~400-700 us with lambdify, numpy's LAPACK SVDs and a Python
-Newton loop (numpy's SVD alone is ~20 us for a 9x6 matrix and numba's np.linalg.svd
-~13 us), against a few us for ``solve`` (which uses closed forms and a Jacobi SVD for the
-small blocks); see benchmarks/kinematics.py for the measured table. Numba compiles plain Python loops, needs no C
-toolchain and caches its machine code on disk, so a second process pays no compile.
+Why numba (measured with benchmarks/kinematics.py on the 2-core development machine,
+3-SPS, per state, calls from Python): sympy.lambdify (numpy) gives F and E_k in ~17 us,
+the compiled ``fj_eval`` in ~0.35 us (nearly all of it call overhead). Inverse
+kinematics plus the three singularity measures costs ~600-1900 us with lambdify, a
+Python Newton loop and numpy's LAPACK SVDs (numpy's SVD of a 9x6 matrix alone is ~20 us,
+numba's np.linalg.svd ~13 us), and ~3.2-3.7 us with ``solve``, which stays inside
+numba and uses closed forms for the small blocks (cross products for 3x2 leg blocks of N,
+adjugate solves, 2x2/3x3 singular values from eigenvalues and determinants where
+well-conditioned) and one-sided Jacobi otherwise. Numba compiles plain Python loops,
+needs no C toolchain, and caches machine code on disk: a second process pays no compile
+(a first compile costs ~5-10 s per robot plus ~15 s once for the shared helpers).
 
 Measures follow :mod:`kinematics.singularity`: D_r E_k D_c with the characteristic length
 L, O an orthonormal basis of the left null space of the scaled N with its generic rank,
@@ -36,7 +40,20 @@ redundant directions removed, sigma the r-th singular value (r the generic rank)
 difference is deliberate: O is *oriented* canonically (each leg block's null vectors make
 ``det([N_piv | O]) > 0``; the redundant-removal rotation is oriented against the
 reference), so that the signs of det A and det B are continuous along a motion and mean
-something; an SVD's U has an arbitrary orientation.
+something; an SVD's U has an arbitrary orientation. A global sign (``FLIP``) then makes
+det A and det B carry the signs of det [N K] and det [N M] wherever those are square,
+which is what :mod:`kinematics.singularity` reports.
+
+Fastest call for one state (the planner's validity check)::
+
+    from kinematics import Robot, kernels as kn
+    k = Robot.load("3sps-paper").kernels             # generated/compiled once, disk-cached
+    params = k.params(thresholds={"N": 1e-3, "A": 1e-3, "B": 1e-3})   # once
+    x, info = k.new_outputs()                          # once; overwritten by every call
+    status = k.solve(x_op, guess, params, x, info, kn.IK)   # x_op (n_op,), guess (n_x,):
+    # contiguous float64 arrays; guess = k.x_ref or the previous solution (continuation)
+    valid = status == 0     # converged, working mode, joint limits, not near-singular
+    sigma_N, sigma_A, sigma_B = info[kn.I_SIGMA_N], info[kn.I_SIGMA_A], info[kn.I_SIGMA_B]
 """
 
 from __future__ import annotations

@@ -63,7 +63,7 @@ class Solution:
     """Outcome of :func:`inverse_kinematics`, :func:`forward_kinematics` or :func:`check_configuration`."""
 
     converged: bool
-    """True when ||F(x)||_2 <= tol."""
+    """True when ||F(x)||_2 <= tol and no link constraint is met at a false (half-turn) root."""
     x: np.ndarray
     """The configuration reached, every variable of X, (n_x,) [length unit, rad]."""
     residual: float
@@ -175,7 +175,14 @@ def _solution(robot, x: np.ndarray, info: np.ndarray, status: int, what: str,
     res = float(info[kn.I_RESIDUAL])
     tol = float(params[kn.P_TOL])
     parts = []
-    if not converged:
+    weld = int(info[kn.I_FALSE_ROOT])
+    if weld >= 0:
+        parts.append(
+            f"{what} reached a false root: link constraint {k.weld_labels[weld]} is met by a "
+            f"half-turn, not a weld (||F|| = {res:.2g} but the frames are not coincident); start "
+            f"from a closer guess"
+        )
+    elif not converged:
         parts.append(
             f"{what} did not converge: ||F|| = {res:.3g} > {tol:g} after "
             f"{int(info[kn.I_ITERATIONS])} Newton iterations (and continuation in up to "
