@@ -184,7 +184,22 @@ def plan_scene(
 
     dense = result.interpolate(STEP) * scales
     robots = trajectory_entries(checker, dense)
+    stats = {"validity_checks": checker.n_checks, "motion_checks": checker.n_motion_checks,
+             "vertices": result.stats.vertices, "ompl_status": result.stats.ompl_status}
+    return validated_outcome(scene, robots, result, checker, timings, t0, progress, factor,
+                             header={"planner": result.planner, "seed": seed, "mode": "joint",
+                                     "objective": objective},
+                             stats=stats, message=result.message)
+
+
+def validated_outcome(scene: Scene, robots: list[dict], result, checker, timings: dict, t0: float,
+                      progress, factor: int, *, header: dict, stats: dict, message: str) -> PlanOutcome:
+    """Re-validate planned trajectories independently and wrap them as an outcome and a trajectory document.
+
+    ``found`` is true only when the re-validation passes; otherwise the message says why.
+    """
     t2 = time.perf_counter()
+
     def validation_progress(i: int, n: int) -> None:
         if progress:
             progress("validating", time.perf_counter() - t2, i)
@@ -198,10 +213,9 @@ def plan_scene(
         "scene": str(scene.path) if scene.path else scene.name,
         "scene_sha256": scene.sha256,
         "length_unit": scene.length_unit,
-        "planner": result.planner, "seed": seed, "mode": "joint", "objective": objective,
+        **header,
         "timings": timings,
-        "stats": {"validity_checks": checker.n_checks, "motion_checks": checker.n_motion_checks,
-                  "vertices": result.stats.vertices, "ompl_status": result.stats.ompl_status},
+        "stats": stats,
         "robots": robots,
         "validation": report.as_dict(),
     }
@@ -210,7 +224,7 @@ def plan_scene(
                + "; ".join(report.problems[:5]))
         return PlanOutcome(False, msg, trajectory=traj, result=result, validation=report, checker=checker,
                            timings=timings)
-    return PlanOutcome(True, result.message, trajectory=traj, result=result, validation=report,
+    return PlanOutcome(True, message, trajectory=traj, result=result, validation=report,
                        checker=checker, timings=timings)
 
 

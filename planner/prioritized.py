@@ -85,10 +85,8 @@ import numpy as np
 
 from . import state_space
 from .exceptions import PlannerError
-from .planning import SPEED, STEP, PlanOutcome, _spaces, task_vector
-from .revalidate import revalidate
+from .planning import SPEED, STEP, PlanOutcome, _spaces, task_vector, validated_outcome
 from .scene import Scene, SceneRobot
-from .trajectory import FORMAT, VERSION
 from .validity import JointSolution, SceneChecker, _sweep
 
 HORIZON = 3.0
@@ -488,38 +486,14 @@ def plan_prioritized(
     timings["search_total_s"] = time.perf_counter() - t_search
 
     entries = _entries(checker, tasked, {p.name: p for p in paths})
-    t2 = time.perf_counter()
-
-    def validation_progress(i: int, n: int) -> None:
-        if progress:
-            progress("validating", time.perf_counter() - t2, i)
-
-    report = revalidate(scene, entries, factor=factor, progress=validation_progress)
-    timings["validation_s"] = time.perf_counter() - t2
-    timings["total_s"] = time.perf_counter() - t0
-    traj = {
-        "format": FORMAT, "version": VERSION,
-        "found": report.ok,
-        "scene": str(scene.path) if scene.path else scene.name,
-        "scene_sha256": scene.sha256,
-        "length_unit": scene.length_unit,
-        "planner": result.planner, "seed": seed, "mode": "prioritized", "objective": objective,
-        "order": [r.name for r in robots],
-        "timings": timings,
-        "stats": {"validity_checks": n_checks, "motion_checks": n_motion,
-                  "vertices": sum(p["vertices"] or 0 for p in per_robot),
-                  "ompl_status": result.stats.ompl_status, "robots": per_robot},
-        "robots": entries,
-        "validation": report.as_dict(),
-    }
+    stats = {"validity_checks": n_checks, "motion_checks": n_motion,
+             "vertices": sum(p["vertices"] or 0 for p in per_robot),
+             "ompl_status": result.stats.ompl_status, "robots": per_robot}
     message = "; ".join(f"{p['name']}: {p['message']}, arrives at {p['end_s']:.3g} s" for p in per_robot)
-    if not report.ok:
-        msg = ("the planned path FAILED the independent re-validation and is not a solution: "
-               + "; ".join(report.problems[:5]))
-        return PlanOutcome(False, msg, trajectory=traj, result=result, validation=report, checker=checker,
-                           timings=timings)
-    return PlanOutcome(True, message, trajectory=traj, result=result, validation=report, checker=checker,
-                       timings=timings)
+    return validated_outcome(scene, entries, result, checker, timings, t0, progress, factor,
+                             header={"planner": result.planner, "seed": seed, "mode": "prioritized",
+                                     "objective": objective, "order": [r.name for r in robots]},
+                             stats=stats, message=message)
 
 
 def common_times(paths: Sequence[TimedPath]) -> np.ndarray:
