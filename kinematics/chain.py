@@ -36,6 +36,18 @@ def _rot(axis, a, M):
 
 
 @numba.njit(cache=True)
+def _turn(J, axis, angle, R, W):
+    """J[:3, :3] <- J[:3, :3] @ R_axis(angle) (R and W are scratch)."""
+    _rot(axis, angle, R)
+    for a in range(3):
+        for b in range(3):
+            W[a, b] = J[a, 0] * R[0, b] + J[a, 1] * R[1, b] + J[a, 2] * R[2, b]
+    for a in range(3):
+        for b in range(3):
+            J[a, b] = W[a, b]
+
+
+@numba.njit(cache=True)
 def _mul(A, B, C):
     """C = A @ B for 4x4 homogeneous matrices (last row 0 0 0 1)."""
     for i in range(3):
@@ -71,13 +83,7 @@ def link_poses(x, kind, father, placement, var, T):
         if k == _MOBILE:
             for axis in range(3):
                 if var[i, axis] >= 0:
-                    _rot(axis, x[var[i, axis]], R)
-                    for a in range(3):
-                        for b in range(3):
-                            W[a, b] = J[a, 0] * R[0, b] + J[a, 1] * R[1, b] + J[a, 2] * R[2, b]
-                    for a in range(3):
-                        for b in range(3):
-                            J[a, b] = W[a, b]
+                    _turn(J, axis, x[var[i, axis]], R, W)
             for a in range(3):
                 if var[i, 3 + a] >= 0:
                     J[a, 3] = x[var[i, 3 + a]]
@@ -92,13 +98,7 @@ def link_poses(x, kind, father, placement, var, T):
             first = 2 if k == _R else 0
             count = 1 if k == _R else (2 if k == _U else 3)
             for n in range(count):
-                _rot(first + n, x[var[i, n]], R)
-                for a in range(3):
-                    for b in range(3):
-                        W[a, b] = J[a, 0] * R[0, b] + J[a, 1] * R[1, b] + J[a, 2] * R[2, b]
-                for a in range(3):
-                    for b in range(3):
-                        J[a, b] = W[a, b]
+                _turn(J, first + n, x[var[i, n]], R, W)
         _mul(T[father[i]], placement[i], W)
         _mul(W, J, T[i])
 
