@@ -821,6 +821,23 @@ class CollisionWorld:
                 return True
         return False
 
+    def pairs_min_distance(self, pairs: Iterable[tuple[int, int]], names: Sequence[str], poses: np.ndarray) -> float:
+        """Smallest distance over chosen pairs (<= 0 when one touches), posed as in :meth:`pairs_in_collision`."""
+        moved: set[int] = set()
+        obstacles = self._obstacle_set
+        best = math.inf
+        for i, j in pairs:
+            for k in (i, j):
+                if k not in moved and names[k] not in obstacles:
+                    self._pose_object(names[k], poses[k])
+                    moved.add(k)
+            result = _DistanceResult()
+            _distance(self._objects[names[i]], self._objects[names[j]], _UNSIGNED, result)
+            if result.min_distance <= 0.0:
+                return 0.0
+            best = min(best, result.min_distance)
+        return best
+
     # ---- introspection ----------------------------------------------------------------
 
     @property

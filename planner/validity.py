@@ -14,8 +14,12 @@ nothing happens in between:
   between checked states even if both sides are above threshold;
 - the checked states are dense enough *in the workspace*: between two of them no point
   of any link moves more than ``sweep_step`` (half the smallest link radius by default),
-  measured on the link shapes themselves and refined by bisection where needed, so a
-  link cannot jump over an obstacle or another link.
+  and less than the clearances at both states added (two robots' sweeps added when both
+  move), measured on the link shapes themselves and refined by bisection (at most
+  ``max_depth`` halvings, after which the motion is refused), so a link can neither
+  jump over an obstacle nor graze one between checked states. The displacement bound
+  is taken between the poses of consecutive checked states: poses in between are
+  assumed to stay within it, which holds to first order in the step.
 """
 
 from __future__ import annotations
@@ -257,6 +261,7 @@ class SceneChecker:
         radii = [min(sh.shape.size[0] for sh in g.shapes if sh.shape.kind.name in ("CYLINDER", "CAPSULE", "SPHERE"))
                  for g in self.geometry.values()]
         self.sweep_step = sweep_step if sweep_step is not None else 0.5 * min(radii)
+        self.clearance_cap = 2.0 * self.sweep_step
         self._setup_posing()
         for r in scene.robots:  # the robots that do not move stay at their rest configuration
             self.pose_robot(r.name, self.checkers[r.name].x_ref if r in self.moving else rest_configuration(r))
@@ -376,6 +381,26 @@ class SceneChecker:
             self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
         return self.world.in_collision(groups=self._moving_names)
 
+    def clearance_bound(self) -> float:
+        """Lower bound of the moving shapes' clearance for the poses in the buffer, capped at ``clearance_cap``.
+
+        Pairs whose enclosures are farther apart than the cap count as the cap; FCL measures
+        the others exactly. 0 means contact.
+        """
+        _capsules(self._P, self._half, self._A, self._B)
+        n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
+                        self._shape_box, self.clearance_cap, len(self._half), self._close)
+        if n == 0:
+            return self.clearance_cap
+        self.n_fcl += 1
+        if n <= MAX_NARROW_PAIRS:
+            d = self.world.pairs_min_distance(self._close[:n].tolist(), self._narrow_names, self._P_all)
+        else:
+            for r in self.moving:
+                self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
+            d = self.world.clearance(groups=self._moving_names).distance
+        return max(0.0, min(d, self.clearance_cap))
+
     def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
         parts = self.split(x)
         return [self.checkers[r.name].solve(p, None if guesses is None else guesses[i])
@@ -436,6 +461,11 @@ class SceneChecker:
         prev_x = [s.x for s in start]
         prev_signs = [s.det_signs for s in start]
         prev_poses = [self.shape_poses(n, x) for n, x in zip(names, prev_x, strict=True)]
+        for nm, P in zip(names, prev_poses, strict=True):
+            self._P[self._rows[nm]] = P
+        prev_d = self.clearance_bound()
+        if prev_d <= 0.0:
+            return "at 0: collision"
         n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
         prev_t = 0.0
         stack = [k / n for k in range(n, 0, -1)]
@@ -455,23 +485,35 @@ class SceneChecker:
                 xs.append(q)
                 signs.append(sg)
             poses = [self.shape_poses(nm, q) for nm, q in zip(names, xs, strict=True)]
-            sweep = max(_sweep(p0, p1, self.geometry[nm].bounding_radii)
-                        for p0, p1, nm in zip(prev_poses, poses, names, strict=True))
-            if sweep > self.sweep_step and depth[t] < max_depth:
+            sweeps = sorted((_sweep(p0, p1, self.geometry[nm].bounding_radii)
+                             for p0, p1, nm in zip(prev_poses, poses, names, strict=True)), reverse=True)
+            # two robots may move towards each other: their relative motion is bounded by both sweeps
+            sweep = sweeps[0] + (sweeps[1] if len(sweeps) > 1 else 0.0)
+            if sweeps[0] > self.sweep_step and depth[t] < max_depth:
                 mid = 0.5 * (prev_t + t)
                 depth[mid] = depth[t] + 1
                 stack.append(mid)
                 continue
             for nm, P in zip(names, poses, strict=True):
                 self._P[self._rows[nm]] = P
-            if self.collides():
+            d = self.clearance_bound()
+            if d <= 0.0:
                 for nm, P in zip(names, poses, strict=True):
                     self.world.set_group_poses(nm, P)
                 pair = self.world.contacts(groups=names, max_pairs=1)
                 return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
                     f"at {t:.4f} of the segment: collision"
+            if sweep >= prev_d + d:  # the shapes might touch between the two states: look closer
+                if depth[t] >= max_depth:
+                    return (f"at {t:.4f} of the segment: cannot certify the motion: the links move "
+                            f"{sweep:.3g} between checked states after {max_depth} halvings, with "
+                            f"clearances {prev_d:.3g} and {d:.3g}")
+                mid = 0.5 * (prev_t + t)
+                depth[mid] = depth[t] + 1
+                stack.append(mid)
+                continue
             stack.pop()
-            prev_t, prev_x, prev_signs, prev_poses = t, xs, signs, poses
+            prev_t, prev_x, prev_signs, prev_poses, prev_d = t, xs, signs, poses, d
         fresh = self.solve_all(b)
         for nm, s, q in zip(names, fresh, prev_x, strict=True):
             if not s.converged or not self.checkers[nm].same_branch(s.x, q):

@@ -211,3 +211,17 @@ def test_shipped_scene_plans_and_validates(name, tmp_path):
     out = write_trajectory(outcome, tmp_path / "t.json")
     check_trajectory_state_by_state(scene, read_trajectory(out))
     assert main(["validate", str(out)]) == 0
+
+
+def test_motion_check_sees_a_graze_between_checked_states():
+    """A stewart-window segment whose only contact is a sub-millimetre graze between sampled states is refused."""
+    scene = load_scene(SCENES / "stewart-window.toml")
+    from planner.validity import SceneChecker
+
+    checker = SceneChecker(scene)
+    a = np.array([0.0017910, -0.0029986, -0.00052998, -0.00084595, -0.00074203, 0.47952890])
+    b = np.array([0.0413890, -0.1161487, -0.0166770, -0.0232985, -0.0122951, 0.48045688])
+    assert checker.is_valid(a) and checker.is_valid(b)
+    dense = [checker.is_valid(a + f * (b - a)) for f in np.linspace(0, 1, 2001)]
+    assert not all(dense)  # the segment really grazes the plate somewhere
+    assert checker.motion_problem(a, b) is not None
