@@ -55,25 +55,52 @@ class Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``parakin plan``."""
-    scene = load_scene(args.scene)
+    return plan_and_write(
+        args.scene, planner=args.planner, time_limit=args.time, seed=args.seed, objective=args.objective,
+        simplify=False if args.no_simplify else None, mode=args.mode, out=args.out,
+        html=not args.no_html, plots=not args.no_plots, verbose=args.verbose,
+    )
+
+
+def plan_and_write(
+    scene_path: str | Path,
+    *,
+    planner: str | None = None,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    objective: str | None = None,
+    simplify: bool | None = None,
+    mode: str | None = None,
+    out: str | Path | None = None,
+    html: bool = True,
+    plots: bool = True,
+    verbose: bool = False,
+) -> int:
+    """Plan a scene file, print a summary, write the trajectory (and HTML, plots); 0 when found, else 1.
+
+    The trajectory goes to ``out`` (default ``out/<scene>.trajectory.json``), the HTML
+    animation and the margin plot beside it. Options left None take the scene's
+    ``[planning]`` settings.
+    """
+    scene = load_scene(scene_path)
     print(f"planning {scene.name}: {len(scene.robots)} robots, {len(scene.obstacles)} obstacles", flush=True)
     progress = Progress()
     outcome = plan_scene(
-        scene, planner=args.planner, time_limit=args.time, seed=args.seed,
-        simplify=False if args.no_simplify else None, objective=args.objective,
-        progress=progress, verbose=args.verbose, mode=args.mode,
+        scene, planner=planner, time_limit=time_limit, seed=seed, simplify=simplify, objective=objective,
+        progress=progress, verbose=verbose, mode=mode,
     )
     progress.done()
     if not outcome.found:
         print(f"no solution: {outcome.message}")
         return 1
     traj = outcome.trajectory
-    out = Path(args.out or f"out/{Path(args.scene).stem}.trajectory.json")
+    out = Path(out or f"out/{Path(scene_path).stem}.trajectory.json")
     write_trajectory(outcome, out)
     t = outcome.timings
     v = traj["validation"]
-    print(f"found a path with {traj['planner']} (seed {traj['seed']}) in {t['planning_s']:.2f} s "
-          f"(+{t['simplify_s']:.2f} s simplification); {traj['stats']['validity_checks']} validity checks")
+    print(f"found a path with {traj['planner']} (seed {traj['seed']}, {traj['mode']} mode) in "
+          f"{t['planning_s']:.2f} s (+{t['simplify_s']:.2f} s simplification); "
+          f"{traj['stats']['validity_checks']} validity checks")
     duration = traj["robots"][0]["steps"][-1]["t"]
     print(f"  {len(traj['robots'][0]['steps'])} steps, {duration:.2f} s of motion")
     for name, s in v["min_sigma"].items():
@@ -82,9 +109,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"  re-validated independently: {v['checked_states']} states at {v['factor']}x resolution, "
           f"max|F| {v['max_residual']:.2g} ({t['validation_s']:.2f} s)")
     print(f"wrote {out}")
-    if not args.no_html or not args.no_plots:
+    if html or plots:
         from ..playback import write_outputs
 
-        for path in write_outputs(traj, scene, out, html=not args.no_html, plots=not args.no_plots):
+        for path in write_outputs(traj, scene, out, html=html, plots=plots):
             print(f"wrote {path}")
     return 0
