@@ -62,6 +62,7 @@ import contextlib
 import hashlib
 import importlib.util
 import json
+import logging
 import math
 import os
 import shutil
@@ -79,6 +80,8 @@ from numba import njit
 from sympy.printing.pycode import PythonCodePrinter
 
 from .exceptions import KinematicsError
+
+_log = logging.getLogger(__name__)
 
 GENERATOR = "kinematics.kernels"
 """Name written in the banner of every generated file."""
@@ -1651,6 +1654,7 @@ def prepare_module(model, analysis_fn: Callable[[], object], cache_dir: Path | N
             f"cannot create the kernel cache directory {str(directory)!r} ({e}); set "
             f"PARAKIN_CACHE to a writable directory"
         ) from e
+    _log.info("compiling the kinematic kernels of %s (once; cached in %s)", model.mechanism.name, directory)
     structure = build_structure(model, analysis_fn())
     source = generate_source(model, structure, key)
     shutil.rmtree(directory / "__pycache__", ignore_errors=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import sys
 
 from kinematics.exceptions import KinematicsError
@@ -45,6 +46,13 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``parakin`` console script; returns the exit status."""
     parser, modules = build_parser()
     args = parser.parse_args(argv)
+    # long one-off work (compiling kernels) says so on stderr
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    log = logging.getLogger("kinematics")
+    if not log.handlers:
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
     try:
         return int(modules[args.command].run(args) or 0)
     except (KinematicsError, PlannerError) as e:
