@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,11 +49,20 @@ class SingularityMeasure:
     always None."""
     threshold: float
     """Threshold on ``sigma``."""
+    representation_only: bool = False
+    """True when the rank loss disappears once the locked Euler triples are replaced by
+    body angular velocities: an artefact of the three-angle parameterisation at gimbal
+    lock, not a singularity of the mechanism (``singular`` is then False)."""
+
+    @property
+    def below_threshold(self) -> bool:
+        """True when ``sigma`` is below the threshold, whatever the cause."""
+        return self.sigma < self.threshold
 
     @property
     def singular(self) -> bool:
-        """True when ``sigma`` is below the threshold."""
-        return self.sigma < self.threshold
+        """True when the mechanism is singular through this matrix: below threshold, not a representation artefact."""
+        return self.sigma < self.threshold and not self.representation_only
 
     @property
     def kind(self) -> str:
@@ -94,7 +103,9 @@ class SingularityReport:
         """Human-readable lines."""
         lines = []
         for m in self.measures.values():
-            state = "SINGULAR" if m.singular else "regular"
+            state = "SINGULAR" if m.singular else ("below threshold only through the Euler "
+                                                    "representation (gimbal lock)" if m.representation_only
+                                                    else "regular")
             det = "" if m.det_sign is None else f", sign(det) {m.det_sign:+d}"
             lines.append(
                 f"  {m.matrix} {m.shape[0]}x{m.shape[1]}: rank {m.rank}/{m.expected_rank}, "
@@ -170,4 +181,50 @@ def singularity_report(
         "A": _measure("A", A, expected_ranks["A"], th["A"], rtol, np.hstack([N, K])),
         "B": _measure("B", B, expected_ranks["B"], th["B"], rtol, np.hstack([N, M])),
     }
-    return SingularityReport(measures, representation_singularities(model, x), L)
+    locked = representation_singularities(model, x)
+    if locked and any(m.below_threshold for m in measures.values()):
+        alt = _unlocked_measures(model, x, locked, L, expected_ranks, n_redundant, th, method, rtol)
+        for k, m in measures.items():
+            if m.below_threshold and not alt[k].below_threshold:
+                measures[k] = replace(m, representation_only=True)
+    return SingularityReport(measures, locked, L)
+
+
+def _body_rotation_columns(model, x: np.ndarray, idx: tuple[int, int, int], h: float = 1e-6) -> np.ndarray:
+    """dF/d(omega) for small body rotations R -> R exp([omega]x) of one Euler triple, (n_eq, 3).
+
+    F depends on the triple only through R, so F can be evaluated at the Euler angles of
+    the rotated R even at gimbal lock, where the angles themselves are not smooth.
+    """
+    from .rotations import euler_xyz_to_matrix, matrix_to_euler_xyz, rot_x, rot_y, rot_z
+
+    R = euler_xyz_to_matrix(*x[list(idx)])
+    cols = []
+    for turn in (rot_x, rot_y, rot_z):
+        vals = []
+        for a in (h, -h):
+            xp = x.copy()
+            xp[list(idx)] = matrix_to_euler_xyz(R @ turn(a))
+            vals.append(model.f_numeric(xp))
+        cols.append((vals[0] - vals[1]) / (2 * h))
+    return np.column_stack(cols)
+
+
+def _unlocked_measures(model, x, locked, L, expected_ranks, n_redundant, th, method, rtol):
+    """The measures with every locked Euler triple differentiated by body angular velocity instead."""
+    Ek = model.jacobian_numeric(x).copy()
+    groups = {"active": set(model.active), "passive": set(model.passive), "operational": set(model.operational)}
+    for r in locked:
+        idx = tuple(model.variable(f"{r.link}.{c}").index for c in ("rx", "ry", "rz"))
+        Ek[:, list(idx)] = _body_rotation_columns(model, x, idx)
+        for members in groups.values():  # the triple joins the block of its non-idle angles
+            if members & set(idx):
+                members |= set(idx)
+    Es = Ek * model.row_scale(L)[:, None] * model.column_scale(L)[None, :]
+    M, N, K = (Es[:, sorted(groups[g])] for g in ("active", "passive", "operational"))
+    _, A, B = eliminate(M, N, K, rank_N=expected_ranks["N"], n_redundant=n_redundant, method=method, rtol=rtol)
+    return {
+        "N": _measure("N", N, expected_ranks["N"], th["N"], rtol),
+        "A": _measure("A", A, expected_ranks["A"], th["A"], rtol),
+        "B": _measure("B", B, expected_ranks["B"], th["B"], rtol),
+    }

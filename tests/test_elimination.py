@@ -76,7 +76,7 @@ def test_measure_decreases_towards_the_base_plane():
 
 
 def test_spherical_gimbal_lock_is_a_representation_singularity():
-    """A leg along the S joint's x axis puts that S joint at gimbal lock, reported as representation singularity."""
+    """A leg along its S joint's x axis is a gimbal lock: N's rank loss there is reported as representation-only."""
     r = Robot.load("3sps-paper")
     # platform point on the x axis of leg 1's base point: leg 1 horizontal along +x, ry = 90 deg
     x = _sps_configuration(np.array([30.0, 1e-14, 0.0]))
@@ -84,3 +84,8 @@ def test_spherical_gimbal_lock_is_a_representation_singularity():
     assert np.max(np.abs(r.model.f_numeric(x))) < 1e-9
     rep = r.singularity_report(x)
     assert [s.link for s in rep.representation] == ["leg1_s"]
+    # N loses rank only through the Euler angles: with body angular velocities it is regular
+    n = rep.measures["N"]
+    assert n.below_threshold and n.representation_only and not n.singular
+    # the platform point is in the base plane, so the mechanism itself is type II singular
+    assert rep.measures["A"].singular and not rep.measures["A"].representation_only
