@@ -1,6 +1,7 @@
 """Draw a map of a singularity measure over a slice of a robot's operational space (PNG).
 
-Example: ``parakin map 3sps-paper --slice platform.z=5 --grid platform.x=-10:50 platform.y=-10:60``.
+Example: ``parakin map 3sps-paper --slice z=5 --grid x=-10:50 y=-10:60`` (labels or their
+unique component names). Dark regions are where the measure vanishes: the singular loci.
 """
 
 from __future__ import annotations
@@ -26,11 +27,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="out/map.png")
 
 
-def _pair(text: str, what: str) -> tuple[str, str]:
+def _pair(text: str, what: str, labels: list[str]) -> tuple[str, str]:
+    """LABEL=VALUE with LABEL an operational label ("platform.z") or its unique component ("z")."""
     if "=" not in text:
         raise PlannerError(f"{what} {text!r}: expected LABEL=VALUE")
-    a, b = text.split("=", 1)
-    return a.strip(), b.strip()
+    a, b = (t.strip() for t in text.split("=", 1))
+    if a not in labels:
+        short = [lab for lab in labels if lab.rsplit(".", 1)[-1] == a]
+        if len(short) != 1:
+            raise PlannerError(f"{what} {text!r}: {a!r} is not an operational coordinate; accepted: {labels}")
+        a = short[0]
+    return a, b
 
 
 def run(args: argparse.Namespace) -> int:
@@ -41,20 +48,16 @@ def run(args: argparse.Namespace) -> int:
     ref = {lab: float(robot.analysis.x[i]) for lab, i in zip(labels, m.operational, strict=True)}
     fixed = {}
     for s in args.slice:
-        k, v = _pair(s, "--slice")
-        if k not in labels:
-            raise PlannerError(f"--slice {s!r}: {k!r} is not an operational coordinate; accepted: {labels}")
+        k, v = _pair(s, "--slice", labels)
         fixed[k] = float(v)
     if args.grid:
-        grid = [_pair(g, "--grid") for g in args.grid]
+        grid = [_pair(g, "--grid", labels) for g in args.grid]
     else:
         free = [lab for lab in labels if lab not in fixed][:2]
         L = robot.mechanism.length_scale()
         grid = [(lab, f"{ref[lab] - L}:{ref[lab] + L}") for lab in free]
     axes = []
-    for k, rng in grid:
-        if k not in labels:
-            raise PlannerError(f"--grid: {k!r} is not an operational coordinate; accepted: {labels}")
+    for _, rng in grid:
         lo, hi = (float(v) for v in rng.split(":"))
         axes.append(np.linspace(lo, hi, args.n))
     for lab in labels:
