@@ -76,8 +76,10 @@ def run_case(label, scene, robots, backend, seeds, time_limit):
         timers.wrap(validity.SceneChecker, "is_valid", "is_valid")
         timers.wrap(validity.RobotChecker, "solve_fast", "kinematics")
         timers.wrap(validity.RobotChecker, "solve", "kinematics")
+        timers.wrap(validity.RobotChecker, "solve_step", "kinematics")
         timers.wrap(validity.RobotChecker, "_measure", "singularity")
         timers.wrap(validity.SceneChecker, "collides", "collision")
+        timers.wrap(validity.SceneChecker, "clearance_bound", "collision")
         try:
             t0 = time.perf_counter()
             out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend, factor=10)
@@ -93,6 +95,7 @@ def run_case(label, scene, robots, backend, seeds, time_limit):
         })
     found = [r for r in rows if r["found"]]
     search = [r["search_s"] for r in found]
+    # kinematics includes the singularity measures it calls (numpy checker): shares of their sum
     tot = sum(r["kinematics_s"] + r["collision_s"] for r in rows) or float("nan")
     sing = sum(r["singularity_s"] for r in rows)
     return {
