@@ -56,6 +56,17 @@ def task_vector(sr: SceneRobot, which: str) -> np.ndarray:
     return np.array([task[label] for label in sr.operational_labels])
 
 
+def diagnose_tasks(checker: SceneChecker, start: np.ndarray, goal: np.ndarray) -> tuple[list[dict], str]:
+    """Reports of the robots whose start or goal is invalid, and one line per problem for people."""
+    diagnosis = []
+    for which, x in (("start", start), ("goal", goal)):
+        for d in checker.diagnose(x):
+            if not d["valid"]:
+                diagnosis.append({"which": which, **d})
+    lines = [f"{d['which']} of robot {d['name']!r} is invalid: {'; '.join(d['reasons'])}" for d in diagnosis]
+    return diagnosis, "\n".join(lines)
+
+
 def _spaces(moving: list[SceneRobot]) -> tuple[list[state_space.RobotSpace], np.ndarray]:
     """OMPL spaces (lengths divided by L) and the per-coordinate scale to undo it."""
     spaces, scales = [], []
@@ -141,14 +152,9 @@ def plan_scene(
         return PlanOutcome(False, f"scene {scene.name!r} has no task: nothing to plan", checker=checker)
     start = np.concatenate([task_vector(r, "start") for r in moving])
     goal = np.concatenate([task_vector(r, "goal") for r in moving])
-    diagnosis = []
-    for which, x in (("start", start), ("goal", goal)):
-        for d in checker.diagnose(x):
-            if not d["valid"]:
-                diagnosis.append({"which": which, **d})
+    diagnosis, message = diagnose_tasks(checker, start, goal)
     if diagnosis:
-        lines = [f"{d['which']} of robot {d['name']!r} is invalid: {'; '.join(d['reasons'])}" for d in diagnosis]
-        return PlanOutcome(False, "\n".join(lines), diagnosis, checker=checker, timings=timings)
+        return PlanOutcome(False, message, diagnosis, checker=checker, timings=timings)
 
     spaces, scales = _spaces(moving)
 

@@ -85,7 +85,7 @@ import numpy as np
 
 from . import state_space
 from .exceptions import PlannerError
-from .planning import SPEED, STEP, PlanOutcome, _spaces, task_vector, validated_outcome
+from .planning import SPEED, STEP, PlanOutcome, _spaces, diagnose_tasks, task_vector, validated_outcome
 from .scene import Scene, SceneRobot
 from .validity import JointSolution, SceneChecker, _sweep
 
@@ -399,14 +399,9 @@ def plan_prioritized(
     # every robot is at its start at t = 0 and at its goal at the end: both sets must be valid together
     start_all = np.concatenate([task_vector(r, "start") for r in tasked])
     goal_all = np.concatenate([task_vector(r, "goal") for r in tasked])
-    diagnosis = []
-    for which, x in (("start", start_all), ("goal", goal_all)):
-        for d in checker.diagnose(x):
-            if not d["valid"]:
-                diagnosis.append({"which": which, **d})
+    diagnosis, message = diagnose_tasks(checker, start_all, goal_all)
     if diagnosis:
-        lines = [f"{d['which']} of robot {d['name']!r} is invalid: {'; '.join(d['reasons'])}" for d in diagnosis]
-        return PlanOutcome(False, "\n".join(lines), diagnosis, checker=checker, timings=timings)
+        return PlanOutcome(False, message, diagnosis, checker=checker, timings=timings)
 
     from .robot_geometry import derive_geometry
 

@@ -6,31 +6,13 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from kinematics import Robot, library_names, parse_robot
 from kinematics import kernels as kn
+from kinematics import parse_robot
 from kinematics.library import library_path
-
-ROBOTS = Path(kn.__file__).parent / "robots"
-
-
-@pytest.fixture(scope="session")
-def robots():
-    """Robots by name, loaded once per session (their kernels come from the disk cache)."""
-    cache: dict[str, Robot] = {}
-
-    def get(name: str) -> Robot:
-        if name not in library_names():
-            pytest.skip(f"library robot {name!r} not available: {ROBOTS / (name + '.toml')} is missing")
-        if name not in cache:
-            cache[name] = Robot.load(name)
-        return cache[name]
-
-    return get
 
 
 def _assembled_states(robot, n: int, seed: int, spread: float = 0.05) -> list[np.ndarray]:

@@ -4,31 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
-import pytest
 
-from kinematics import Robot, check_configuration, forward_kinematics, library_names, simulate_motion
+from kinematics import check_configuration, forward_kinematics, simulate_motion
 from kinematics.singularity import DEFAULT_THRESHOLD, KINDS
 from planner.cli import main as cli_main
-
-ROBOTS = Path(__file__).resolve().parent.parent / "kinematics" / "robots"
-
-
-@pytest.fixture(scope="session")
-def robots():
-    """Robots by name, loaded once per session (their kernels come from the disk cache)."""
-    cache: dict[str, Robot] = {}
-
-    def get(name: str) -> Robot:
-        if name not in library_names():
-            pytest.skip(f"library robot {name!r} not available: {ROBOTS / (name + '.toml')} is missing")
-        if name not in cache:
-            cache[name] = Robot.load(name)
-        return cache[name]
-
-    return get
 
 
 def test_3sps_through_the_base_plane_stops_before_the_type_ii_singularity(robots):

@@ -3,42 +3,22 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from kinematics import (
     KinematicsError,
-    Robot,
     check_configuration,
     forward_kinematics,
     forward_velocity,
     inverse_kinematics,
     inverse_velocity,
-    library_names,
     passive_velocity,
     working_mode,
 )
 from kinematics.rotations import euler_xyz_to_matrix
 from kinematics.topology import ConstraintKind
-
-ROBOTS = Path(__file__).resolve().parent.parent / "kinematics" / "robots"
-
-
-@pytest.fixture(scope="session")
-def robots():
-    """Robots by name, loaded once per session (their kernels come from the disk cache)."""
-    cache: dict[str, Robot] = {}
-
-    def get(name: str) -> Robot:
-        if name not in library_names():
-            pytest.skip(f"library robot {name!r} not available: {ROBOTS / (name + '.toml')} is missing")
-        if name not in cache:
-            cache[name] = Robot.load(name)
-        return cache[name]
-
-    return get
 
 
 def _poses(robot, n: int, seed: int, spread: float) -> np.ndarray:
