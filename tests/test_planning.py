@@ -225,3 +225,21 @@ def test_motion_check_sees_a_graze_between_checked_states():
     dense = [checker.is_valid(a + f * (b - a)) for f in np.linspace(0, 1, 2001)]
     assert not all(dense)  # the segment really grazes the plate somewhere
     assert checker.motion_problem(a, b) is not None
+
+
+def test_plan_command_writes_trajectory_animation_and_plot(tmp_path, capsys):
+    """`parakin plan` prints a summary and writes the trajectory, the HTML animation and the margin plot."""
+    scene = tmp_path / "one-tripod.toml"
+    scene.write_text(ONE_TRIPOD)
+    out = tmp_path / "run" / "one.trajectory.json"
+    assert main(["plan", str(scene), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "found a path with RRTConnect (seed 3, joint mode)" in text and "re-validated independently" in text
+    html, png = out.with_name("one.html"), out.with_name("one_margins.png")
+    for path in (out, html, png):
+        assert path.is_file() and f"wrote {path}" in text
+    assert read_trajectory(out)["validation"]["ok"] is True
+    page = html.read_text()
+    assert "<title>parakin - one-tripod</title>" in page and "viewer.handle_command_bytearray" in page
+    assert main(["animate", str(out), "--html", str(tmp_path / "again.html")]) == 0
+    assert (tmp_path / "again.html").stat().st_size > 100_000
