@@ -10,8 +10,9 @@ A motion between two states is valid when every state checked along it is valid 
 nothing happens in between:
 - the joint solution is continued from state to state (each Newton solve starts from
   the previous solution) and, at the end, agrees with a fresh solve: no branch jump;
-- the signs of det A and det B (where square) never change: no singularity crossed
-  between checked states even if both sides are above threshold;
+- the orientation signs (det [N K] and det [N M] where square, and the kernels'
+  leg-block signs) never change: no singularity crossed between checked states even if
+  both sides are above threshold;
 - the checked states are dense enough *in the workspace*: between two of them no point
   of any link moves more than ``sweep_step`` (half the smallest link radius by default),
   and less than the clearances at both states added (two robots' sweeps added when both
@@ -42,9 +43,9 @@ from .robot_geometry import RobotGeometry, derive_geometry, obstacle_shape
 from .scene import Scene, SceneRobot
 
 REASONS = ("closure", "working_mode", "limits", "singular", "collision")
+"""Categories of invalidity, in the order they are checked."""
 MAX_NARROW_PAIRS = 24
 """Above this many close pairs, FCL's managers check the whole world instead of pair by pair."""
-"""Categories of invalidity, in the order they are checked."""
 
 
 @dataclass
