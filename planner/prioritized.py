@@ -38,8 +38,9 @@ Valid motions (x0, t0) -> (x1, t1)
     is continued from sample to sample and agrees with a fresh solve at the end, the
     signs of det A and det B never change, samples are refined by bisection until no
     point of any link of robot k or of a moving earlier robot moves more than the
-    checker's ``sweep_step`` between two of them, and every sample is checked for
-    collisions with the earlier robots posed at the sample's time.
+    checker's ``sweep_step`` between two of them and their sweeps added stay below the
+    clearances at both samples (else the motion is refused after 12 halvings), and
+    every sample is checked against the earlier robots posed at the sample's time.
 
 Goal
     (x_goal, T_max): reaching it means arriving and waiting at the goal until T_max,
@@ -201,6 +202,12 @@ class SpaceTimeChecker:
         self.checker.world.set_group_poses(self.name, poses)
         return self.checker.world.in_collision(self.groups)
 
+    def clearance(self, t: float, poses: np.ndarray) -> float:
+        """Robot k's clearance (<= 0: contact) to everything, with the earlier robots at time t."""
+        self.pose_earlier(t)
+        self.checker.world.set_group_poses(self.name, poses)
+        return self.checker.world.clearance(self.groups).distance
+
     def contacts(self, t: float, x: np.ndarray) -> list[str]:
         """Every reason why robot k is invalid at (x, t), for people."""
         s = self.rc.solve(x)
@@ -247,6 +254,9 @@ class SpaceTimeChecker:
         prev_f, prev = 0.0, start
         prev_k = self.checker.shape_poses(self.name, start.x)
         prev_e = self.earlier_poses(t0, only_moving=True)
+        prev_d = self.clearance(t0, prev_k)
+        if prev_d <= 0.0:
+            return "at 0: collision"
         stack = [k / n for k in range(n, 0, -1)]
         depth = {f: 0 for f in stack}
         while stack:
@@ -262,20 +272,28 @@ class SpaceTimeChecker:
                     return f"at {f:.4f} of the motion: det A or det B changes sign: a singularity is crossed"
                 poses_k = self.checker.shape_poses(self.name, s.x)
             poses_e = {p.name: self.checker.shape_poses(p.name, p.q_at(t)) for p in self.earlier if p.name in prev_e}
-            sweep = 0.0 if still else _sweep(prev_k, poses_k, self.radii[self.name])
-            for name, P in poses_e.items():
-                sweep = max(sweep, _sweep(prev_e[name], P, self.radii[name]))
-            if sweep > self.checker.sweep_step and depth[f] < max_depth:
+            own = 0.0 if still else _sweep(prev_k, poses_k, self.radii[self.name])
+            others = max([_sweep(prev_e[name], P, self.radii[name]) for name, P in poses_e.items()], default=0.0)
+            if max(own, others) > self.checker.sweep_step and depth[f] < max_depth:
                 mid = 0.5 * (prev_f + f)
                 depth[mid] = depth[f] + 1
                 stack.append(mid)
                 continue
-            if self.collides(t, poses_k):
+            d = self.clearance(t, poses_k)
+            if d <= 0.0:
                 pair = self.checker.world.contacts(self.groups, max_pairs=1)
                 what = f"collision {pair[0][0]} - {pair[0][1]}" if pair else "collision"
                 return f"at {f:.4f} of the motion (t = {t:.4g} s): {what}"
+            if own + others >= prev_d + d:  # the shapes might touch between the two samples: look closer
+                if depth[f] >= max_depth:
+                    return (f"at {f:.4f} of the motion: cannot certify it: the links move {own + others:.3g} "
+                            f"between samples after {max_depth} halvings, with clearances {prev_d:.3g} and {d:.3g}")
+                mid = 0.5 * (prev_f + f)
+                depth[mid] = depth[f] + 1
+                stack.append(mid)
+                continue
             stack.pop()
-            prev_f, prev, prev_k = f, s, poses_k
+            prev_f, prev, prev_k, prev_d = f, s, poses_k, d
             prev_e = {name: P for name, P in poses_e.items() if t < self.ends[name]}
         if not still:
             fresh = self.rc.solve(x1)
