@@ -119,12 +119,35 @@ def _capsules(P, half, A, B):
 
 
 @numba.njit(cache=True)
-def close_pairs(A, B, rad, pairs, box_R, box_c, box_h, shape_box, margin, n_shapes, out):
+def close_pairs(A, B, rad, pairs, box_R, box_c, box_h, shape_box, margin, n_shapes, out, group, box_rad, balls):
     """Every pair the enclosures cannot clear, into out (m, 2); returns how many.
 
     Shapes are numbered 0..n_shapes-1, box k is n_shapes + k. Stops early (returning
-    out.shape[0] + 1) when there are more than out can hold.
+    out.shape[0] + 1) when there are more than out can hold. ``group`` (n_shapes,) is
+    each shape's robot (-1: not moving), ``box_rad`` each box's bounding-ball radius,
+    ``balls`` (n_groups, 4) scratch for each robot's bounding ball: a shape-box pair is
+    skipped at once when its robot's ball is clear of the box's.
     """
+    balls[:, :] = 0.0
+    for i in range(A.shape[0]):  # centre: mean of the segment mid-points of the robot's shapes
+        g = group[i]
+        if g >= 0:
+            for a in range(3):
+                balls[g, a] += 0.5 * (A[i, a] + B[i, a])
+            balls[g, 3] += 1.0
+    for g in range(balls.shape[0]):
+        if balls[g, 3] > 0:
+            for a in range(3):
+                balls[g, a] /= balls[g, 3]
+        balls[g, 3] = 0.0
+    for i in range(A.shape[0]):  # radius: farthest capsule end plus its radius
+        g = group[i]
+        if g >= 0:
+            for P in (A, B):
+                d = math.sqrt((P[i, 0] - balls[g, 0]) ** 2 + (P[i, 1] - balls[g, 1]) ** 2
+                              + (P[i, 2] - balls[g, 2]) ** 2) + rad[i]
+                if d > balls[g, 3]:
+                    balls[g, 3] = d
     n = 0
     for q in range(pairs.shape[0]):
         i, j = pairs[q, 0], pairs[q, 1]
@@ -136,6 +159,11 @@ def close_pairs(A, B, rad, pairs, box_R, box_c, box_h, shape_box, margin, n_shap
     mid = np.empty(3)
     for q in range(shape_box.shape[0]):
         i, k = shape_box[q, 0], shape_box[q, 1]
+        g = group[i]
+        gap = math.sqrt((balls[g, 0] - box_c[k, 0]) ** 2 + (balls[g, 1] - box_c[k, 1]) ** 2
+                        + (balls[g, 2] - box_c[k, 2]) ** 2) - balls[g, 3] - box_rad[k]
+        if gap > margin:
+            continue
         half = 0.0
         for a in range(3):
             mid[a] = 0.5 * (A[i, a] + B[i, a])

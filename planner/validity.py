@@ -339,6 +339,11 @@ class SceneChecker:
         self._P_all = P_all
         self._P = P_all[:n]  # a view: posing writes into P_all
         self._close = np.zeros((MAX_NARROW_PAIRS, 2), dtype=np.int64)
+        robot_of = {r.name: g for g, r in enumerate(self.moving)}
+        self._group = np.array([robot_of[owner[sh.name][0]] if is_moving(sh.name) else -1 for sh in shapes],
+                               dtype=np.int64)
+        self._box_rad = np.linalg.norm(self._box_h, axis=1) if len(boxes) else np.zeros(0)
+        self._balls = np.zeros((max(len(self.moving), 1), 4))
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
@@ -371,7 +376,8 @@ class SceneChecker:
         if self.precheck:
             _capsules(self._P, self._half, self._A, self._B)
             n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
-                            self._shape_box, self.margin, len(self._half), self._close)
+                            self._shape_box, self.margin, len(self._half), self._close, self._group, self._box_rad,
+                            self._balls)
             if n == 0:
                 return False
             if n <= MAX_NARROW_PAIRS:
@@ -390,7 +396,8 @@ class SceneChecker:
         """
         _capsules(self._P, self._half, self._A, self._B)
         n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
-                        self._shape_box, self.clearance_cap, len(self._half), self._close)
+                        self._shape_box, self.clearance_cap, len(self._half), self._close, self._group,
+                        self._box_rad, self._balls)
         if n == 0:
             return self.clearance_cap
         self.n_fcl += 1
