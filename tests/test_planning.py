@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scene_text import tripod_robot
 
 from planner.cli import main
 from planner.collision import CollisionWorld
@@ -22,20 +23,9 @@ length_unit = "m"
 [planning]
 time = 30.0
 seed = 3
-[[robots]]
-name = "tripod"
-model = "3sps-paper"
-scale = 0.01
-thresholds = { N = 0.05, A = 0.05, B = 0.05 }
-limits = { "leg1_p.z" = [25, 50], "leg2_p.z" = [25, 50], "leg3_p.z" = [25, 50] }
-[robots.bounds]
-"platform.x" = [-5, 40]
-"platform.y" = [5, 45]
-"platform.z" = [15, 45]
-[robots.task]
-start = { "platform.x" = 5, "platform.y" = 30, "platform.z" = 23 }
-goal = { "platform.x" = 18, "platform.y" = 24, "platform.z" = 36 }
-[[obstacles]]
+""" + tripod_robot(
+    "tripod", '"platform.x" = 5, "platform.y" = 30, "platform.z" = 23',
+    '"platform.x" = 18, "platform.y" = 24, "platform.z" = 36') + """[[obstacles]]
 name = "plate_south"
 shape = "box"
 size = [1.0, 0.32, 0.02]

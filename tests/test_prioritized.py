@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from scene_text import tripod_robot
 
 from planner.cli import main
 from planner.collision import CollisionWorld
@@ -25,34 +26,11 @@ length_unit = "m"
 time = 20.0
 seed = 1
 mode = "prioritized"
-[[robots]]
-name = "floor"
-model = "3sps-paper"
-scale = 0.01
-thresholds = { N = 0.05, A = 0.05, B = 0.05 }
-limits = { "leg1_p.z" = [25, 50], "leg2_p.z" = [25, 50], "leg3_p.z" = [25, 50] }
-[robots.bounds]
-"platform.x" = [-5, 40]
-"platform.y" = [5, 45]
-"platform.z" = [15, 45]
-[robots.task]
-start = { "platform.x" = 14.4, "platform.y" = 17, "platform.z" = 25 }
-goal = { "platform.x" = 14.4, "platform.y" = 33, "platform.z" = 25 }
-[[robots]]
-name = "ceiling"
-model = "3sps-paper"
-scale = 0.01
-base = { translation = [0.0, 0.5, 0.66], rotation = [180, 0, 0] }
-thresholds = { N = 0.05, A = 0.05, B = 0.05 }
-limits = { "leg1_p.z" = [25, 50], "leg2_p.z" = [25, 50], "leg3_p.z" = [25, 50] }
-[robots.bounds]
-"platform.x" = [-5, 40]
-"platform.y" = [5, 45]
-"platform.z" = [15, 45]
-[robots.task]
-start = { "platform.x" = 14.4, "platform.y" = 25, "platform.z" = 26 }
-goal = { "platform.x" = 14.4, "platform.y" = 25, "platform.z" = 36 }
-"""
+""" + tripod_robot("floor", '"platform.x" = 14.4, "platform.y" = 17, "platform.z" = 25',
+                   '"platform.x" = 14.4, "platform.y" = 33, "platform.z" = 25') + tripod_robot(
+    "ceiling", '"platform.x" = 14.4, "platform.y" = 25, "platform.z" = 26',
+    '"platform.x" = 14.4, "platform.y" = 25, "platform.z" = 36',
+    base='base = { translation = [0.0, 0.5, 0.66], rotation = [180, 0, 0] }')
 
 FLOOR_TASK = ('start = { "platform.x" = 14.4, "platform.y" = 17, "platform.z" = 25 }\n'
               'goal = { "platform.x" = 14.4, "platform.y" = 33, "platform.z" = 25 }')
