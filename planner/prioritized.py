@@ -88,7 +88,7 @@ from . import state_space
 from .exceptions import PlannerError
 from .planning import SPEED, STEP, PlanOutcome, _spaces, diagnose_tasks, task_vector, validated_outcome
 from .scene import Scene, SceneRobot
-from .validity import JointSolution, SceneChecker, _sweep
+from .validity import REFINE, JointSolution, SceneChecker, _sweep, certify_step
 
 HORIZON = 3.0
 """T_max of robot k: durations of the earlier robots + HORIZON x its straight-line duration at SPEED."""
@@ -284,14 +284,14 @@ class SpaceTimeChecker:
                 pair = self.checker.world.contacts(self.groups, max_pairs=1)
                 what = f"collision {pair[0][0]} - {pair[0][1]}" if pair else "collision"
                 return f"at {f:.4f} of the motion (t = {t:.4g} s): {what}"
-            if own + others >= prev_d + d:  # the shapes might touch between the two samples: look closer
-                if depth[f] >= max_depth:
-                    return (f"at {f:.4f} of the motion: cannot certify it: the links move {own + others:.3g} "
-                            f"between samples after {max_depth} halvings, with clearances {prev_d:.3g} and {d:.3g}")
+            verdict = certify_step(own + others, prev_d, d, depth[f], max_depth)
+            if verdict is REFINE:
                 mid = 0.5 * (prev_f + f)
                 depth[mid] = depth[f] + 1
                 stack.append(mid)
                 continue
+            if verdict is not None:
+                return f"at {f:.4f} of the motion (t = {t:.4g} s): {verdict}"
             stack.pop()
             prev_f, prev, prev_k, prev_d = f, s, poses_k, d
             prev_e = {name: P for name, P in poses_e.items() if t < self.ends[name]}

@@ -511,15 +511,14 @@ class SceneChecker:
                 pair = self.world.contacts(groups=names, max_pairs=1)
                 return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
                     f"at {t:.4f} of the segment: collision"
-            if sweep >= prev_d + d:  # the shapes might touch between the two states: look closer
-                if depth[t] >= max_depth:
-                    return (f"at {t:.4f} of the segment: cannot certify the motion: the links move "
-                            f"{sweep:.3g} between checked states after {max_depth} halvings, with "
-                            f"clearances {prev_d:.3g} and {d:.3g}")
+            verdict = certify_step(sweep, prev_d, d, depth[t], max_depth)
+            if verdict is REFINE:
                 mid = 0.5 * (prev_t + t)
                 depth[mid] = depth[t] + 1
                 stack.append(mid)
                 continue
+            if verdict is not None:
+                return f"at {t:.4f} of the segment: {verdict}"
             stack.pop()
             prev_t, prev_x, prev_signs, prev_poses, prev_d = t, xs, signs, poses, d
         fresh = self.solve_all(b)
@@ -542,6 +541,24 @@ class SceneChecker:
             seg = (b - a)[self.offsets[i]:self.offsets[i + 1]] / scale
             d = max(d, float(np.linalg.norm(seg)))
         return d
+
+
+REFINE = "refine"
+"""What :func:`certify_step` answers when the step must be halved."""
+
+
+def certify_step(sweep: float, d0: float, d1: float, depth: int, max_depth: int) -> str | None:
+    """Whether shapes moving at most ``sweep`` between two states with clearances d0, d1 can touch in between.
+
+    Returns None (they cannot: accept), :data:`REFINE` (halve the step) or, once
+    ``max_depth`` halvings did not settle it, why the motion cannot be certified.
+    """
+    if sweep < d0 + d1:
+        return None
+    if depth < max_depth:
+        return REFINE
+    return (f"cannot certify the motion: the links move {sweep:.3g} between checked states after "
+            f"{max_depth} halvings, with clearances {d0:.3g} and {d1:.3g}")
 
 
 @numba.njit(cache=True)
