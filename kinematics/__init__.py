@@ -1,14 +1,22 @@
 """Symbolic and numeric kinematics of parallel (closed-chain) robots."""
 
 from .analysis import ModelAnalysis, analyze
-from .assembly import AssemblyResult, assemble
+from .assembly import AssemblyResult, assemble, solve_closure
 from .builder import MechanismBuilder
 from .elimination import eliminate, left_null_space
 from .exceptions import AssemblyError, KinematicsError, RobotDefinitionError, UnknownRobotError
-from .library import library_names, load_mechanism
+from .library import library_names, library_path, load_mechanism, resolve_robot
 from .robot import Robot
 from .robot_file import load_robot_file, parse_robot
-from .singularity import SingularityMeasure, SingularityReport, singularity_report
+from .rotations import euler_xyz_to_matrix, homogeneous, matrix_to_euler_xyz
+from .singularity import (
+    DEFAULT_THRESHOLD,
+    KINDS,
+    SingularityMeasure,
+    SingularityReport,
+    scaled_blocks,
+    singularity_report,
+)
 from .symbolic import Equation, SymbolicModel, Variable
 from .topology import (
     Constraint,
@@ -30,7 +38,9 @@ __all__ = [
     "SerialLink", "SingularityMeasure", "SingularityReport", "SymbolicModel",
     "UnknownRobotError", "Variable", "VariableKind", "analyze", "assemble", "eliminate",
     "left_null_space", "library_names", "load_mechanism", "load_robot_file", "parse_robot",
-    "singularity_report",
+    "singularity_report", "solve_closure", "library_path", "resolve_robot", "euler_xyz_to_matrix",
+    "homogeneous", "matrix_to_euler_xyz", "DEFAULT_THRESHOLD", "KINDS", "scaled_blocks",
+    "Chain", "attached_poses",
     "Kernels", "Motion", "MotionStop", "Solution", "Velocities", "WorkingMode",
     "check_configuration", "forward_kinematics", "forward_velocity", "inverse_kinematics",
     "inverse_velocity", "load_kernels", "motion_to_dict", "passive_velocity", "simulate_motion",
@@ -47,6 +57,7 @@ _LAZY = {
     "passive_velocity": "velocity",
     "Motion": "motion", "MotionStop": "motion", "motion_to_dict": "motion",
     "simulate_motion": "motion",
+    "Chain": "chain", "attached_poses": "chain",
 }
 
 
