@@ -16,7 +16,7 @@ import numpy as np
 import umsgpack
 from scipy.spatial.transform import Rotation
 
-from planner.animate import Keyframes, VisualShape, record, record_scene, write_html
+from planner.playback import Keyframes, VisualShape, record, record_scene, write_html
 
 DURATION = 10.0  # [s]
 FPS = 30.0  # [1/s]

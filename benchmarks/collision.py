@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 import trimesh
 
-from planner.collision import (
+from planner.geometry import (
     CollisionShape,
     CollisionWorld,
     box,

@@ -25,9 +25,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
-from planner import validity  # noqa: E402
-from planner.planning import plan_scene, task_vector  # noqa: E402
-from planner.scene import load_scene  # noqa: E402
+from planner import RobotChecker, SceneChecker, load_scene, plan_scene, task_vector  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = [  # (label, scene file, robots planned or None for every task)
@@ -73,13 +71,13 @@ def run_case(label, scene, robots, backend, seeds, time_limit):
     rows = []
     for seed in range(seeds):
         timers = Timers()
-        timers.wrap(validity.SceneChecker, "is_valid", "is_valid")
-        timers.wrap(validity.RobotChecker, "solve_fast", "kinematics")
-        timers.wrap(validity.RobotChecker, "solve", "kinematics")
-        timers.wrap(validity.RobotChecker, "solve_step", "kinematics")
-        timers.wrap(validity.RobotChecker, "_measure", "singularity")
-        timers.wrap(validity.SceneChecker, "collides", "collision")
-        timers.wrap(validity.SceneChecker, "clearance_bound", "collision")
+        timers.wrap(SceneChecker, "is_valid", "is_valid")
+        timers.wrap(RobotChecker, "solve_fast", "kinematics")
+        timers.wrap(RobotChecker, "solve", "kinematics")
+        timers.wrap(RobotChecker, "solve_step", "kinematics")
+        timers.wrap(RobotChecker, "reference_measures", "singularity")
+        timers.wrap(SceneChecker, "collides", "collision")
+        timers.wrap(SceneChecker, "clearance_bound", "collision")
         try:
             t0 = time.perf_counter()
             out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend, factor=10)
@@ -112,7 +110,7 @@ def run_case(label, scene, robots, backend, seeds, time_limit):
 
 def single_state_us(scene, robot, backend, n=3000):
     """Median-of-5 time of one state check of ``robot`` alone near its start [us]."""
-    checker = validity.SceneChecker(scene, moving=[robot], backend=backend)
+    checker = SceneChecker(scene, moving=[robot], backend=backend)
     sr = scene.robot(robot)
     a, b = task_vector(sr, "start"), task_vector(sr, "goal")
     rng = np.random.default_rng(0)

@@ -1,24 +1,29 @@
 """Scenes of several parallel robots: collision geometry, validity, OMPL planning, re-validation, playback.
 
-The public names are loaded on first use, so that ``import planner`` (and the command
-line) does not import OMPL, FCL and meshcat before they are needed.
+The package is laid out in rooms, in the order data flows (docs/architecture.md):
+``scene`` → ``geometry`` → ``validity`` → ``planning`` → ``certify`` → ``playback`` →
+``commands``. The public names below are loaded on first use, so that ``import planner``
+(and the command line) does not import OMPL, FCL and meshcat before they are needed.
 """
 
-from .exceptions import CollisionGeometryError, PlannerError, SceneError
+from .exceptions import CollisionGeometryError, CollisionWorldError, PlannerError, PlanningError, SceneError
 
 _LAZY = {
-    "Scene": "scene", "SceneRobot": "scene", "Obstacle": "scene", "Task": "scene", "load_scene": "scene",
-    "SceneChecker": "validity", "RobotChecker": "validity",
-    "PlanOutcome": "planning", "plan_scene": "planning", "write_trajectory": "planning",
-    "plan_prioritized": "prioritized",
-    "revalidate": "revalidate", "ValidationReport": "revalidate",
-    "read_trajectory": "trajectory", "TrajectoryFileError": "trajectory",
-    "CollisionWorld": "collision", "derive_geometry": "robot_geometry",
-    "write_animation_html": "playback", "scene_visuals": "playback",
-    "plot_margins": "plots", "plot_measure_map": "plots",
+    "Obstacle": "scene", "PlanningSettings": "scene", "Scene": "scene", "SceneRobot": "scene", "Task": "scene",
+    "load_scene": "scene", "rest_configuration": "scene",
+    "CollisionWorld": "geometry", "derive_geometry": "geometry",
+    "RobotChecker": "validity", "SceneChecker": "validity",
+    "task_vector": "planning",
+    "PlanOutcome": "certify", "TrajectoryFileError": "certify", "ValidationReport": "certify",
+    "plan_prioritized": "certify", "plan_scene": "certify", "read_trajectory": "certify", "revalidate": "certify",
+    "write_trajectory": "certify",
+    "LiveViewer": "playback", "plan_and_write": "playback", "plot_margins": "playback", "plot_measure_map": "playback",
+    "scene_visuals": "playback", "write_animation_html": "playback",
 }
+"""Public name -> the room (subpackage) that defines it."""
 
-__all__ = ["CollisionGeometryError", "PlannerError", "SceneError", *sorted(_LAZY)]
+__all__ = ["CollisionGeometryError", "CollisionWorldError", "PlannerError", "PlanningError", "SceneError",
+           *sorted(_LAZY)]
 
 
 def __getattr__(name: str):

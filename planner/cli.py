@@ -1,67 +1,12 @@
-"""The ``parakin`` command line: one subcommand per module in ``planner.commands``."""
+"""``python -m planner.cli``: the ``parakin`` command line, defined in :mod:`planner.commands.cli`."""
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import logging
 import sys
 
-from kinematics.exceptions import KinematicsError
+from .commands.cli import main
 
-from .exceptions import PlannerError
-
-COMMANDS = ("inspect", "move", "check", "plan", "validate", "animate", "map")
-"""Subcommands, each a module ``planner.commands.<name>`` with ``add_arguments`` and ``run``."""
-
-
-def _load(name: str):
-    try:
-        return importlib.import_module(f"planner.commands.{name}")
-    except ModuleNotFoundError as e:
-        if e.name == f"planner.commands.{name}":
-            return None
-        raise
-
-
-def build_parser() -> tuple[argparse.ArgumentParser, dict]:
-    """The argument parser and the command modules available."""
-    parser = argparse.ArgumentParser(
-        prog="parakin",
-        description="Design, analyse and plan the motion of parallel robots.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    modules = {}
-    for name in COMMANDS:
-        module = _load(name)
-        if module is None:
-            continue
-        p = sub.add_parser(name, help=module.__doc__.strip().splitlines()[0], description=module.__doc__)
-        module.add_arguments(p)
-        modules[name] = module
-    return parser, modules
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``parakin`` console script; returns the exit status."""
-    parser, modules = build_parser()
-    args = parser.parse_args(argv)
-    # long one-off work (compiling kernels) says so on stderr
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("%(message)s"))
-    log = logging.getLogger("kinematics")
-    if not log.handlers:
-        log.addHandler(handler)
-        log.setLevel(logging.INFO)
-    try:
-        return int(modules[args.command].run(args) or 0)
-    except (KinematicsError, PlannerError) as e:
-        print(f"parakin {args.command}: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"parakin {args.command}: interrupted", file=sys.stderr)
-        return 130
-
+__all__ = ["main"]
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from planner.commands.plan import plan_and_write
+from planner import plan_and_write
 
 SCENE = Path(__file__).resolve().parent / "stewart-window.toml"
 """The scene file, beside this script."""

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
+from planner import load_scene
 from planner.exceptions import SceneError
-from planner.scene import load_scene
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 
@@ -112,7 +112,7 @@ def test_bad_scene_gives_a_clear_error(tmp_path, what, text, match):
 
 def test_empty_mesh_is_rejected(tmp_path):
     """A mesh obstacle whose file holds no triangles is rejected when the geometry is built."""
-    from planner.validity import SceneChecker
+    from planner import SceneChecker
 
     (tmp_path / "empty.stl").write_text("solid empty\nendsolid empty\n")
     path = _write(tmp_path, GOOD + '[[obstacles]]\nname = "rock"\nshape = "mesh"\nfile = "empty.stl"\n')
@@ -125,7 +125,7 @@ def test_check_json_reports_start_and_goal(capsys):
     """`parakin check --json` on the default scene gives every robot's start and goal as valid, with sigmas."""
     import json
 
-    from planner.cli import main
+    from planner.commands.cli import main
 
     assert main(["check", str(SCENES / "tripod-cell.toml"), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

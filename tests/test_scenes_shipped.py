@@ -7,10 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from planner import SceneChecker, load_scene, task_vector
 from planner.commands.check import check_scene
-from planner.planning import task_vector
-from planner.scene import load_scene
-from planner.validity import SceneChecker
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 SHIPPED = sorted(p.name for p in SCENES.glob("*.toml"))

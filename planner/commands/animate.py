@@ -10,10 +10,10 @@ import argparse
 import time
 from pathlib import Path
 
+from ..certify import read_trajectory
 from ..exceptions import PlannerError
-from ..playback import scene_visuals, write_animation_html
+from ..playback import LiveViewer, scene_visuals, write_animation_html
 from ..scene import load_scene
-from ..trajectory import read_trajectory
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -35,8 +35,6 @@ def run(args: argparse.Namespace) -> int:
         out = write_animation_html(traj, scene, args.html)
         print(f"wrote {out}")
         return 0
-    from ..animate import LiveViewer
-
     shapes, static, keyframes = scene_visuals(scene, traj)
     with LiveViewer() as viewer:
         viewer.show(shapes, static, keyframes)

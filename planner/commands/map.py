@@ -13,7 +13,7 @@ import numpy as np
 from kinematics import Robot
 
 from ..exceptions import PlannerError
-from ..plots import plot_measure_map
+from ..playback import plot_measure_map
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

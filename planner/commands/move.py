@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kinematics import Robot
-from kinematics.motion import motion_to_dict, simulate_motion
-from planner.exceptions import PlannerError
+from kinematics import Robot, motion_to_dict, simulate_motion
+
+from ..exceptions import PlannerError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

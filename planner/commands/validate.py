@@ -11,10 +11,9 @@ import hashlib
 import sys
 from pathlib import Path
 
+from ..certify import TrajectoryFileError, read_trajectory, revalidate
 from ..exceptions import PlannerError
-from ..revalidate import revalidate
 from ..scene import load_scene
-from ..trajectory import TrajectoryFileError, read_trajectory
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

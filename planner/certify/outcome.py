@@ -1,0 +1,152 @@
+"""Planning a scene as reported: the search's candidate, re-validated independently, as an outcome and a document.
+
+A path is reported as found only after :func:`revalidate` passed it; a path that fails
+is never presented as a solution.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..exceptions import PlannerError
+from ..planning import PlanCandidate, PlanResult, SearchRequest, search_scene
+from ..scene import Scene
+from ..validity import SceneChecker
+from .audit import ValidationReport, revalidate
+from .document import robot_entries, trajectory_document, write_json_atomic
+
+
+@dataclass
+class PlanOutcome:
+    """What planning a scene produced."""
+
+    found: bool
+    """A path was found and passed the independent re-validation."""
+    message: str
+    """Diagnosis for people."""
+    diagnosis: list[dict] = field(default_factory=list)
+    """Start/goal reports per robot when they are invalid."""
+    trajectory: dict | None = None
+    """The trajectory file's content (also when the re-validation failed: then found is False)."""
+    result: PlanResult | None = None
+    """OMPL's result."""
+    validation: ValidationReport | None = None
+    """The independent re-validation."""
+    timings: dict[str, float] = field(default_factory=dict)
+    """Wall times [s]."""
+    checker: SceneChecker | None = None
+    """The validity checker used (its counters hold the statistics)."""
+
+
+def plan_scene(
+    scene: Scene,
+    *,
+    planner: str | None = None,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    simplify: bool | None = None,
+    objective: str | None = None,
+    factor: int = 10,
+    progress: Callable[[str, float, int], None] | None = None,
+    verbose: bool = False,
+    mode: str | None = None,
+    robots: list[str] | None = None,
+    backend: str = "compiled",
+) -> PlanOutcome:
+    """Plan every task of ``scene``; re-validate the path before returning it.
+
+    Args:
+        scene: the scene.
+        planner, time_limit, seed, simplify, objective: override the scene's
+            ``[planning]`` settings; objective "length" or "margin" (maximise the
+            smallest singularity margin along the path; needs RRTstar or BITstar).
+        factor: resolution factor of the independent re-validation.
+        progress: ``progress(stage, elapsed_s, count)``.
+        verbose: show OMPL's console output.
+        robots: plan only these robots (each needs a task); the others stay at their
+            task's start (or reference when they have no task). Default: every robot
+            with a task.
+        backend: "compiled" (default) or "numpy", the validity checker's implementation
+            (same semantics; "numpy" is the benchmark's baseline).
+        mode: "joint" (every robot together, in their compound operational space) or
+            "prioritized" (:func:`plan_prioritized`: robots one after another in
+            space-time); default: the scene's ``[planning] mode``.
+    """
+    request = SearchRequest.for_scene(scene, planner=planner, time_limit=time_limit, seed=seed, simplify=simplify,
+                                      objective=objective, progress=progress, verbose=verbose)
+    candidate = search_scene(scene, request, mode=mode, robots=robots, backend=backend)
+    return certified_outcome(scene, candidate, factor=factor, progress=progress)
+
+
+def plan_prioritized(
+    scene: Scene,
+    *,
+    order: Sequence[str] | None = None,
+    planner: str | None = None,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    simplify: bool | None = None,
+    objective: str | None = None,
+    factor: int = 10,
+    progress: Callable[[str, float, int], None] | None = None,
+    verbose: bool = False,
+) -> PlanOutcome:
+    """Plan the tasks of ``scene`` one robot after another in space-time; re-validate before returning.
+
+    Args:
+        scene: the scene.
+        order: names of the robots with a task, in planning order (default: scene order);
+            every robot with a task must appear once.
+        planner, time_limit, seed, simplify: override the scene's ``[planning]``
+            settings; the time limit applies to each robot's search.
+        objective: "length" only (the margin objective is a joint-mode feature).
+        factor: resolution factor of the independent re-validation.
+        progress: ``progress(stage, elapsed_s, count)``.
+        verbose: show OMPL's console output.
+    """
+    request = SearchRequest.for_scene(scene, planner=planner, time_limit=time_limit, seed=seed, simplify=simplify,
+                                      objective=objective, progress=progress, verbose=verbose)
+    candidate = search_scene(scene, request, mode="prioritized", order=order)
+    return certified_outcome(scene, candidate, factor=factor, progress=progress)
+
+
+def certified_outcome(scene: Scene, candidate: PlanCandidate, *, factor: int = 10,
+                      progress: Callable[[str, float, int], None] | None = None) -> PlanOutcome:
+    """Re-validate a candidate independently and wrap it as an outcome and a trajectory document.
+
+    ``found`` is true only when the search found a path and the re-validation passes;
+    otherwise the message says why.
+    """
+    c = candidate
+    if not c.found:
+        return PlanOutcome(False, c.message, c.diagnosis, result=c.result, checker=c.checker, timings=c.timings)
+    t2 = time.perf_counter()
+
+    def validation_progress(i: int, n: int) -> None:
+        if progress:
+            progress("validating", time.perf_counter() - t2, i)
+
+    robots = robot_entries(c.steps)
+    report = revalidate(scene, robots, factor=factor, progress=validation_progress)
+    timings = c.timings
+    timings["validation_s"] = time.perf_counter() - t2
+    timings["total_s"] = time.perf_counter() - c.started
+    traj = trajectory_document(scene, robots, found=report.ok, header=c.header, timings=timings, stats=c.stats,
+                               validation=report.as_dict())
+    if not report.ok:
+        msg = ("the planned path FAILED the independent re-validation and is not a solution: "
+               + "; ".join(report.problems[:5]))
+        return PlanOutcome(False, msg, trajectory=traj, result=c.result, validation=report, checker=c.checker,
+                           timings=timings)
+    return PlanOutcome(True, c.message, trajectory=traj, result=c.result, validation=report, checker=c.checker,
+                       timings=timings)
+
+
+def write_trajectory(outcome: PlanOutcome, path: str | Path) -> Path:
+    """Write the outcome's trajectory atomically (only a re-validated one)."""
+    if outcome.trajectory is None or not outcome.found:
+        raise PlannerError("no validated trajectory to write")
+    return write_json_atomic(path, outcome.trajectory)

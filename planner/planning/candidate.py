@@ -1,0 +1,63 @@
+"""What a planning run hands on to certification: every robot's planned steps, or why there are none."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..scene import SceneRobot
+from ..validity import JointSolution, SceneChecker
+from .search import PlanResult
+
+
+@dataclass
+class RobotSteps:
+    """One robot's planned trajectory: its states on the trajectory's time base, as the checker solved them."""
+
+    robot: SceneRobot
+    """The robot."""
+    t: list[float] = field(default_factory=list)
+    """Step times [s]."""
+    x_op: list[np.ndarray] = field(default_factory=list)
+    """Operational coordinates per step [robot unit, rad]."""
+    q: list[np.ndarray] = field(default_factory=list)
+    """Every variable of X per step [robot unit, rad]."""
+    sigma: list[dict[str, float]] = field(default_factory=list)
+    """Scaled sigma of N, A, B per step."""
+    clearance: list[float] = field(default_factory=list)
+    """Smallest clearance of the whole scene per step [scene unit]."""
+
+    def add(self, t: float, x_op: np.ndarray, solution: JointSolution, clearance: float) -> None:
+        """Append the state at time ``t``."""
+        self.t.append(t)
+        self.x_op.append(x_op)
+        self.q.append(solution.x)
+        self.sigma.append(solution.sigma)
+        self.clearance.append(clearance)
+
+
+@dataclass
+class PlanCandidate:
+    """A planning run's product, not yet re-validated independently."""
+
+    found: bool
+    """The search found a path (its steps still need the independent re-validation)."""
+    message: str
+    """Diagnosis for people."""
+    diagnosis: list[dict] = field(default_factory=list)
+    """Start/goal reports per robot when they are invalid."""
+    steps: list[RobotSteps] = field(default_factory=list)
+    """Per moving robot, in scene order: the planned steps (when found)."""
+    result: PlanResult | None = None
+    """OMPL's result (of the last robot searched in prioritized mode)."""
+    checker: SceneChecker | None = None
+    """The validity checker used (its counters hold the statistics)."""
+    timings: dict[str, float] = field(default_factory=dict)
+    """Wall times [s] so far."""
+    header: dict = field(default_factory=dict)
+    """Planner, seed, mode, objective (and order) for the trajectory document."""
+    stats: dict = field(default_factory=dict)
+    """Search statistics for the trajectory document."""
+    started: float = 0.0
+    """``time.perf_counter()`` when planning started (for the total time)."""

@@ -1,0 +1,10 @@
+"""The scene room: scene files read and validated into a :class:`Scene`, and where its robots sit."""
+
+from .model import LENGTH_IN_METRES, Obstacle, PlanningSettings, Scene, SceneRobot, Task
+from .placement import base_disc, default_link_radius, rest_configuration
+from .reader import load_scene
+
+__all__ = [
+    "LENGTH_IN_METRES", "Obstacle", "PlanningSettings", "Scene", "SceneRobot", "Task",
+    "base_disc", "default_link_radius", "load_scene", "rest_configuration",
+]

@@ -1,0 +1,116 @@
+"""What a scene is: robots placed by their bases, obstacles, one task per robot, planning defaults."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from kinematics import Robot
+
+LENGTH_IN_METRES = {"m": 1.0, "cm": 0.01, "mm": 0.001, "um": 1e-6, "in": 0.0254, "ft": 0.3048}
+OBSTACLE_SHAPES = ("box", "cylinder", "sphere", "capsule", "mesh")
+MESH_SUFFIXES = (".stl", ".obj", ".ply")
+
+
+@dataclass(frozen=True)
+class Task:
+    """Start and goal of one robot, in its operational coordinates and its base frame."""
+
+    start: dict[str, float]
+    """Operational variable label ("platform.x") -> value [robot length unit, rad]."""
+    goal: dict[str, float]
+    """Same for the goal."""
+
+
+@dataclass(frozen=True)
+class SceneRobot:
+    """One robot of a scene."""
+
+    name: str
+    """Unique robot name in the scene."""
+    model: str
+    """Library name or robot file as written in the scene."""
+    robot: Robot
+    """The kinematic model."""
+    T_world_base: np.ndarray
+    """Pose of the base link in the world, (4, 4) [scene length unit]."""
+    scale: float
+    """Scene length per robot length (1 when both use the same unit)."""
+    color: tuple[float, float, float, float]
+    """RGBA in [0, 1]."""
+    thresholds: dict[str, float]
+    """Minimum scaled sigma of N, A, B for a valid state."""
+    bounds: dict[str, tuple[float, float]]
+    """Operational variable label -> (low, high) for planning [robot unit, rad]."""
+    limits: dict[str, tuple[float | None, float | None]]
+    """Joint variable label -> (low, high) overriding the robot file [robot unit, rad]."""
+    cones: dict[str, float]
+    """Joint link name -> cone angle overriding the robot file [rad]."""
+    task: Task | None
+    """Start and goal, or None for a robot that stays put (an obstacle)."""
+    radius: float | None
+    """Default link radius overriding the robot file's [robot unit]."""
+    allowed_collisions: tuple[frozenset[str], ...]
+    """Link pairs of this robot allowed to touch, besides the adjacent ones."""
+
+    @property
+    def operational_labels(self) -> tuple[str, ...]:
+        """Labels of the robot's operational variables, in X order."""
+        m = self.robot.model
+        return tuple(m.variables[i].label for i in m.operational)
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A static obstacle."""
+
+    name: str
+    """Unique name."""
+    shape: str
+    """box, cylinder, sphere, capsule or mesh."""
+    size: tuple[float, ...]
+    """box: full sizes; cylinder/capsule: (radius, length) along +z; sphere: (radius,) [scene unit]."""
+    T_world_obstacle: np.ndarray
+    """Pose, (4, 4)."""
+    file: Path | None = None
+    """Mesh file (shape "mesh")."""
+    scale: float = 1.0
+    """Mesh scale factor."""
+    color: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
+    """RGBA."""
+
+
+@dataclass(frozen=True)
+class PlanningSettings:
+    """Defaults for planning this scene (the command line overrides them)."""
+
+    planner: str = "RRTConnect"
+    time: float = 10.0
+    seed: int = 0
+    resolution: float | None = None
+    mode: str = "joint"
+    simplify: bool = True
+    objective: str = "length"
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A work cell: robots, obstacles, planning settings."""
+
+    name: str
+    path: Path | None
+    sha256: str
+    length_unit: str
+    robots: tuple[SceneRobot, ...]
+    obstacles: tuple[Obstacle, ...]
+    planning: PlanningSettings = field(default_factory=PlanningSettings)
+    description: str = ""
+
+    def robot(self, name: str) -> SceneRobot:
+        """The robot called ``name``."""
+        for r in self.robots:
+            if r.name == name:
+                return r
+        raise KeyError(f"no robot {name!r} in scene {self.name!r}; robots: {[r.name for r in self.robots]}")

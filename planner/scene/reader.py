@@ -1,0 +1,365 @@
+"""Scene files: several robots, obstacles and one task per robot, validated into dataclasses.
+
+The format (TOML, like robot files) is documented in the README ("Scene files"). Every
+error names the file, the key path, the offending value and what is accepted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinematics import KinematicsError, Robot, euler_xyz_to_matrix, homogeneous, resolve_robot
+
+from ..exceptions import SceneError
+from .model import (
+    LENGTH_IN_METRES,
+    MESH_SUFFIXES,
+    OBSTACLE_SHAPES,
+    Obstacle,
+    PlanningSettings,
+    Scene,
+    SceneRobot,
+    Task,
+)
+from .placement import base_disc
+
+_SCENE_KEYS = {"name", "description", "length_unit", "angle_unit", "robots", "obstacles", "planning"}
+_ROBOT_KEYS = {
+    "name", "model", "base", "scale", "color", "thresholds", "limits", "bounds", "task",
+    "working_mode", "radius", "allowed_collisions",
+}
+_OBSTACLE_KEYS = {"name", "shape", "size", "pose", "file", "scale", "color"}
+_TASK_KEYS = {"frame", "start", "goal"}
+_PLANNING_KEYS = {"planner", "time", "seed", "resolution", "mode", "simplify", "objective"}
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise SceneError("scene file not found", file=str(path)) from None
+    except OSError as e:
+        raise SceneError(f"cannot read scene file: {e}", file=str(path)) from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise SceneError(f"TOML syntax error: {e}", file=str(path)) from None
+    return _SceneReader(data, path, hashlib.sha256(raw).hexdigest()).scene()
+
+
+_robot_cache: dict[tuple[str, float], Robot] = {}
+
+
+def _load_robot(path: Path) -> Robot:
+    """Robots are cached by file and modification time: a scene with 3 tripods builds one model."""
+    key = (str(path.resolve()), path.stat().st_mtime)
+    if key not in _robot_cache:
+        _robot_cache[key] = Robot.load(path)
+    return _robot_cache[key]
+
+
+class _SceneReader:
+    def __init__(self, data: dict[str, Any], path: Path, sha: str) -> None:
+        self.d, self.path, self.sha = data, path, sha
+        self.angle = 1.0
+
+    def fail(self, key: str, message: str) -> SceneError:
+        return SceneError(message, file=str(self.path), key=key)
+
+    def keys(self, t: Any, allowed: set[str], key: str) -> dict:
+        if not isinstance(t, dict):
+            raise self.fail(key, f"expected a table, got {t!r}")
+        for k in t:
+            if k not in allowed:
+                raise self.fail(f"{key}.{k}" if key else k,
+                                f"unknown key {k!r}; accepted here: {', '.join(sorted(allowed))}")
+        return t
+
+    def number(self, v: Any, key: str) -> float:
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.fail(key, f"expected a number, got {v!r}")
+        if not math.isfinite(v):
+            raise self.fail(key, f"expected a finite number, got {v!r}")
+        return float(v)
+
+    def numbers(self, v: Any, key: str, n: int | None = None) -> list[float]:
+        if not isinstance(v, list) or (n is not None and len(v) != n):
+            raise self.fail(key, f"expected {n or 'a list of'} numbers, got {v!r}")
+        return [self.number(x, f"{key}[{i}]") for i, x in enumerate(v)]
+
+    def pose(self, t: Any, key: str) -> np.ndarray:
+        t = self.keys(t, {"translation", "rotation"}, key)
+        p = self.numbers(t.get("translation", [0, 0, 0]), f"{key}.translation", 3)
+        r = [a * self.angle for a in self.numbers(t.get("rotation", [0, 0, 0]), f"{key}.rotation", 3)]
+        return homogeneous(euler_xyz_to_matrix(*r), np.array(p))
+
+    def color(self, v: Any, key: str, default) -> tuple[float, float, float, float]:
+        if v is None:
+            return default
+        if isinstance(v, str) and v.startswith("#") and len(v) in (7, 9):
+            try:
+                vals = [int(v[i : i + 2], 16) / 255 for i in range(1, len(v), 2)]
+            except ValueError:
+                raise self.fail(key, f"bad hex colour {v!r}; accepted: '#rrggbb' or [r, g, b(, a)] in 0..1") from None
+            return tuple((vals + [1.0])[:4])  # type: ignore[return-value]
+        vals = self.numbers(v, key)
+        if len(vals) not in (3, 4) or not all(0 <= c <= 1 for c in vals):
+            raise self.fail(key, f"bad colour {v!r}; accepted: '#rrggbb' or [r, g, b(, a)] in 0..1")
+        return tuple((vals + [1.0])[:4])  # type: ignore[return-value]
+
+    def scene(self) -> Scene:
+        d = self.keys(self.d, _SCENE_KEYS, "")
+        unit = self.units(d)
+        robots_raw = d.get("robots", [])
+        if not isinstance(robots_raw, list) or not robots_raw:
+            raise self.fail("robots", "expected at least one [[robots]] table")
+        robots = []
+        for i, r in enumerate(robots_raw):
+            robots.append(self.robot(r, f"robots[{i}]", unit))
+            if robots[-1].name in [x.name for x in robots[:-1]]:
+                raise self.fail(f"robots[{i}].name", f"duplicate robot name {robots[-1].name!r}")
+        obstacles = []
+        for i, o in enumerate(d.get("obstacles", [])):
+            obstacles.append(self.obstacle(o, f"obstacles[{i}]"))
+            if obstacles[-1].name in [x.name for x in obstacles[:-1]]:
+                raise self.fail(f"obstacles[{i}].name", f"duplicate obstacle name {obstacles[-1].name!r}")
+        self.check_bases_apart(robots)
+        return Scene(
+            name=str(d.get("name", self.path.stem)),
+            path=self.path,
+            sha256=self.sha,
+            length_unit=unit,
+            robots=tuple(robots),
+            obstacles=tuple(obstacles),
+            planning=self.planning(d),
+            description=str(d.get("description", "")),
+        )
+
+    def units(self, d: dict) -> str:
+        """The scene's length unit; sets the angle factor of the file's angles."""
+        unit = d.get("length_unit")
+        if not isinstance(unit, str):
+            raise self.fail("length_unit", f"missing or not a string ({unit!r}); accepted: "
+                            f"{', '.join(LENGTH_IN_METRES)}, unit")
+        if unit not in LENGTH_IN_METRES and unit != "unit":
+            raise self.fail("length_unit", f"unknown length unit {unit!r}; accepted: "
+                            f"{', '.join(LENGTH_IN_METRES)}, unit")
+        angle = d.get("angle_unit", "deg")
+        if angle not in ("deg", "rad"):
+            raise self.fail("angle_unit", f"unknown angle unit {angle!r}; accepted: deg, rad")
+        self.angle = math.pi / 180 if angle == "deg" else 1.0
+        return unit
+
+    def planning(self, d: dict) -> PlanningSettings:
+        p = self.keys(d.get("planning", {}), _PLANNING_KEYS, "planning")
+        mode = p.get("mode", "joint")
+        if mode not in ("joint", "prioritized"):
+            raise self.fail("planning.mode", f"unknown mode {mode!r}; accepted: joint, prioritized")
+        return PlanningSettings(
+            planner=str(p.get("planner", "RRTConnect")),
+            time=self.number(p.get("time", 10.0), "planning.time"),
+            seed=int(self.number(p.get("seed", 0), "planning.seed")),
+            resolution=None if "resolution" not in p else self.number(p["resolution"], "planning.resolution"),
+            mode=mode,
+            simplify=bool(p.get("simplify", True)),
+            objective=str(p.get("objective", "length")),
+        )
+
+    def robot(self, t: Any, key: str, scene_unit: str) -> SceneRobot:
+        t = self.keys(t, _ROBOT_KEYS, key)
+        name = t.get("name")
+        if not isinstance(name, str) or not name.isidentifier():
+            raise self.fail(f"{key}.name", f"expected an identifier (letters, digits, _), got {name!r}")
+        model, robot = self.model(t, key)
+        scale = self.scale(t, key, model, robot, scene_unit)
+        thresholds = self.thresholds(t, key)
+        bounds = self.bounds(t, key, robot)
+        limits, cones = self.limits(t, key, model, robot)
+        task = None
+        if "task" in t:
+            task = self.task(t["task"], f"{key}.task", robot, bounds, t)
+        allowed = self.allowed_collisions(t, key, model, robot)
+        radius = None if "radius" not in t else self.number(t["radius"], f"{key}.radius")
+        return SceneRobot(
+            name=name,
+            model=model,
+            robot=robot,
+            T_world_base=self.pose(t.get("base", {}), f"{key}.base"),
+            scale=scale,
+            color=self.color(t.get("color"), f"{key}.color", (0.2, 0.45, 0.8, 1.0)),
+            thresholds=thresholds,
+            bounds=bounds,
+            limits=limits,
+            cones=cones,
+            task=task,
+            radius=radius,
+            allowed_collisions=tuple(allowed),
+        )
+
+    def model(self, t: dict, key: str) -> tuple[str, Robot]:
+        """The robot's model as written, and the assembled kinematic model."""
+        model = t.get("model")
+        if not isinstance(model, str):
+            raise self.fail(f"{key}.model", f"expected a library robot name or a robot file, got {model!r}")
+        candidate = (self.path.parent / model) if model.endswith(".toml") else Path(model)
+        try:
+            robot = _load_robot(resolve_robot(candidate if model.endswith(".toml") else model))
+            robot.analysis  # noqa: B018 - assemble now, so a broken robot is reported here
+        except KinematicsError as e:
+            raise self.fail(f"{key}.model", str(e)) from None
+        return model, robot
+
+    def scale(self, t: dict, key: str, model: str, robot: Robot, scene_unit: str) -> float:
+        """Scene length per robot length: given, 1 for the same unit, or the ratio of two known units."""
+        robot_unit = robot.mechanism.length_unit
+        if "scale" in t:
+            scale = self.number(t["scale"], f"{key}.scale")
+            if scale <= 0:
+                raise self.fail(f"{key}.scale", f"expected a positive number, got {scale}")
+            return scale
+        if robot_unit == scene_unit:
+            return 1.0
+        if robot_unit in LENGTH_IN_METRES and scene_unit in LENGTH_IN_METRES:
+            return LENGTH_IN_METRES[robot_unit] / LENGTH_IN_METRES[scene_unit]
+        raise self.fail(f"{key}.scale", f"robot {model!r} is in {robot_unit!r} and the scene in "
+                        f"{scene_unit!r}: give `scale` (scene length per robot length)")
+
+    def thresholds(self, t: dict, key: str) -> dict[str, float]:
+        th = self.keys(t.get("thresholds", {}), {"N", "A", "B"}, f"{key}.thresholds")
+        thresholds = {k: 1e-3 for k in "NAB"}
+        for k, v in th.items():
+            thresholds[k] = self.number(v, f"{key}.thresholds.{k}")
+            if thresholds[k] < 0:
+                raise self.fail(f"{key}.thresholds.{k}", f"expected >= 0, got {v}")
+        return thresholds
+
+    def bounds(self, t: dict, key: str, robot: Robot) -> dict[str, tuple[float, float]]:
+        """[low, high] of every operational variable, in the API's units."""
+        labels, op_labels = _labels(robot)
+        bounds = {}
+        for lab, v in self.keys(t.get("bounds", {}), set(op_labels), f"{key}.bounds").items():
+            lo, hi = self.numbers(v, f'{key}.bounds."{lab}"', 2)
+            s = 1.0 if labels[lab].is_length else self.angle
+            if not lo < hi:
+                raise self.fail(f'{key}.bounds."{lab}"', f"expected [low, high] with low < high, got {v!r}")
+            bounds[lab] = (lo * s, hi * s)
+        missing = [lab for lab in op_labels if lab not in bounds]
+        if missing:
+            raise self.fail(f"{key}.bounds", f"missing bounds for operational variables {missing}; "
+                            f"give [low, high] for each of {op_labels}")
+        return bounds
+
+    def limits(self, t: dict, key: str, model: str, robot: Robot) -> tuple[dict, dict]:
+        """Joint limits and cone angles overriding the robot file's."""
+        labels, _ = _labels(robot)
+        limits, cones = {}, {}
+        lim = t.get("limits", {})
+        if not isinstance(lim, dict):
+            raise self.fail(f"{key}.limits", f"expected a table, got {lim!r}")
+        for lab, v in lim.items():
+            k2 = f'{key}.limits."{lab}"'
+            if lab.endswith(".cone"):
+                link = lab[: -len(".cone")]
+                if link not in [ln.name for ln in robot.mechanism.links]:
+                    raise self.fail(k2, f"no link {link!r} in robot {model!r}")
+                cones[link] = self.number(v, k2) * self.angle
+            elif lab in labels:
+                lo, hi = self.numbers(v, k2, 2)
+                s = 1.0 if labels[lab].is_length else self.angle
+                limits[lab] = (lo * s, hi * s)
+            else:
+                raise self.fail(k2, f"not a joint variable or 'link.cone' of robot {model!r}; "
+                                f"variables: {', '.join(labels)}")
+        return limits, cones
+
+    def allowed_collisions(self, t: dict, key: str, model: str, robot: Robot) -> list[frozenset[str]]:
+        allowed = []
+        for i, pair in enumerate(t.get("allowed_collisions", [])):
+            if not (isinstance(pair, list) and len(pair) == 2 and all(p in robot.mechanism.link_names for p in pair)):
+                raise self.fail(f"{key}.allowed_collisions[{i}]",
+                                f"expected two link names of robot {model!r}, got {pair!r}")
+            allowed.append(frozenset(pair))
+        return allowed
+
+    def task(self, t: Any, key: str, robot: Robot, bounds: dict, robot_table: dict) -> Task:
+        labels, op_labels = _labels(robot)
+        t = self.keys(t, _TASK_KEYS, key)
+        frame = t.get("frame", "base")
+        if frame != "base":
+            raise self.fail(f"{key}.frame", f"unknown frame {frame!r}; accepted: base (operational "
+                            f"coordinates in the robot's base frame, robot length unit)")
+        out = {}
+        for which in ("start", "goal"):
+            vals = self.keys(t.get(which), set(op_labels), f"{key}.{which}")
+            missing = [lab for lab in op_labels if lab not in vals]
+            if missing:
+                raise self.fail(f"{key}.{which}", f"missing {missing}; give every operational variable {op_labels}")
+            conf = {}
+            for lab, v in vals.items():
+                s = 1.0 if labels[lab].is_length else self.angle
+                value = self.number(v, f'{key}.{which}."{lab}"') * s
+                lo, hi = bounds[lab]
+                if not lo <= value <= hi:
+                    raise self.fail(f'{key}.{which}."{lab}"', f"value {v} is outside the bounds "
+                                    f"{robot_table['bounds'][lab]} of {lab}")
+                conf[lab] = value
+            out[which] = conf
+        return Task(out["start"], out["goal"])
+
+    def obstacle(self, t: Any, key: str) -> Obstacle:
+        t = self.keys(t, _OBSTACLE_KEYS, key)
+        name = t.get("name")
+        if not isinstance(name, str) or not name:
+            raise self.fail(f"{key}.name", f"expected a name, got {name!r}")
+        shape = t.get("shape")
+        if shape not in OBSTACLE_SHAPES:
+            raise self.fail(f"{key}.shape", f"unknown shape {shape!r}; accepted: {', '.join(OBSTACLE_SHAPES)}")
+        pose = self.pose(t.get("pose", {}), f"{key}.pose")
+        color = self.color(t.get("color"), f"{key}.color", (0.6, 0.6, 0.6, 1.0))
+        if shape == "mesh":
+            f = t.get("file")
+            if not isinstance(f, str):
+                raise self.fail(f"{key}.file", f"a mesh obstacle needs a file ({', '.join(MESH_SUFFIXES)}), got {f!r}")
+            path = self.path.parent / f
+            if path.suffix.lower() not in MESH_SUFFIXES:
+                raise self.fail(f"{key}.file",
+                                f"unsupported mesh format {path.suffix!r}; accepted: {', '.join(MESH_SUFFIXES)}")
+            if not path.is_file():
+                raise self.fail(f"{key}.file", f"mesh file {str(path)!r} not found")
+            scale = self.number(t.get("scale", 1.0), f"{key}.scale")
+            if scale <= 0:
+                raise self.fail(f"{key}.scale", f"expected a positive number, got {scale}")
+            return Obstacle(name, shape, (), pose, path, scale, color)
+        n = {"box": 3, "cylinder": 2, "capsule": 2, "sphere": 1}[shape]
+        size = self.numbers(t.get("size"), f"{key}.size", n)
+        if any(s <= 0 for s in size):
+            raise self.fail(f"{key}.size", f"sizes must be > 0, got {size}")
+        return Obstacle(name, shape, tuple(size), pose, None, 1.0, color)
+
+    def check_bases_apart(self, robots: list[SceneRobot]) -> None:
+        """Two bases closer than their base plates' radii overlap: refuse the scene."""
+        for i, a in enumerate(robots):
+            for j in range(i):
+                b = robots[j]
+                ca, ra = base_disc(a)
+                cb, rb = base_disc(b)
+                wa = a.T_world_base[:3, :3] @ (ca * a.scale) + a.T_world_base[:3, 3]
+                wb = b.T_world_base[:3, :3] @ (cb * b.scale) + b.T_world_base[:3, 3]
+                d = float(np.linalg.norm(wa - wb))
+                if d < ra + rb:
+                    raise self.fail(f"robots[{i}].base", f"the base of robot {a.name!r} overlaps the base of "
+                                    f"{b.name!r}: centres {d:.4g} apart, base radii {ra:.4g} + {rb:.4g}")
+
+
+def _labels(robot: Robot) -> tuple[dict, list[str]]:
+    """The robot's variables by label, and the labels of its operational variables in X order."""
+    m = robot.model
+    return {v.label: v for v in m.variables}, [m.variables[i].label for i in m.operational]
