@@ -7,16 +7,20 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-import umsgpack
-from scipy.spatial.transform import Rotation
+# this folder holds benchmarks/kinematics.py, which must not shadow the kinematics package
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from planner.playback import Keyframes, VisualShape, record, record_scene, write_html
+import numpy as np  # noqa: E402
+import umsgpack  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
+
+from planner.playback import Keyframes, VisualShape, record, record_scene, write_html  # noqa: E402
 
 DURATION = 10.0  # [s]
 FPS = 30.0  # [1/s]

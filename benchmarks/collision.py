@@ -12,13 +12,18 @@ Run: ``python benchmarks/collision.py``
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-import numpy as np
-import trimesh
+# this folder holds benchmarks/kinematics.py, which must not shadow the kinematics package
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from planner.geometry import (
+import numpy as np  # noqa: E402
+import trimesh  # noqa: E402
+
+from planner.geometry import (  # noqa: E402
     CollisionShape,
     CollisionWorld,
     box,

@@ -325,7 +325,7 @@ class CollisionWorld:
     def pairs_in_collision(self, pairs: Iterable[tuple[int, int]], names: Sequence[str], poses: np.ndarray) -> bool:
         """Narrow phase on chosen pairs only: True when any pair touches.
 
-        For a broad phase run elsewhere (:mod:`planner.broadphase`): ``names[i]`` is a
+        For a broad phase run elsewhere (:mod:`planner.geometry.broadphase`): ``names[i]`` is a
         shape or obstacle, ``poses[i]`` its world pose (ignored for obstacles, which keep
         theirs); every shape named in ``pairs`` is moved to its pose first. The world's
         managers are not refitted: call :meth:`set_group_poses` before the next

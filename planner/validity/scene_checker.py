@@ -35,7 +35,7 @@ from ..geometry import CollisionWorld, RobotGeometry, derive_geometry, obstacle_
 from ..geometry.broadphase import capsule_segments, close_pairs, enclosure, obstacle_box
 from ..scene import Scene, rest_configuration
 from .motion import REFINE, bisect_walk, certify_step, sweep_bound
-from .robot_state import JointSolution, RobotChecker
+from .robot_checker import JointSolution, RobotChecker
 
 MAX_NARROW_PAIRS = 24
 """Above this many close pairs, FCL's managers check the whole world instead of pair by pair."""
