@@ -5,6 +5,8 @@ teams: instead of one search in the compound operational space of every robot, e
 robot with a task is planned alone, in its own operational space plus time, in order
 (the scene's robot order, or an explicit ``order``). Both modes produce synchronized
 trajectories on one time base, re-validated independently before they are reported.
+The checks of states and motions in space-time (``SpaceTimeChecker``, ``TIME_WEIGHT``,
+``V_MAX``) live in :mod:`planner.planning.space_time`.
 
 Space-time of robot k
     The robot's operational coordinates, scaled as in joint mode (lengths divided by

@@ -511,139 +511,194 @@ class _Report:
 def _plan(layout: Layout, is_state_valid, check_motion, x_start: np.ndarray, x_goal: np.ndarray,
           settings: SearchSettings) -> PlanResult:
     """Set up, check the ends, search; then re-check, simplify and complete an exact solution."""
-    space = OmplSpace(layout)
-    calls = _Callbacks(space, is_state_valid, check_motion, settings)
-    ss, start_state, goal_state = _setup(space, calls, x_start, x_goal, settings)
-    report = _Report(calls, settings, layout)
+    run = _Run(layout, _Callbacks(OmplSpace(layout), is_state_valid, check_motion, settings), settings,
+               x_start, x_goal)
     for what, x in (("start", x_start), ("goal", x_goal)):
-        if not calls.valid_vector(x):
-            return report.result(False, False, report.empty, f"the {what} is invalid: is_state_valid({what}) is False")
-    search = _search(ss, calls, settings)
+        if not run.calls.valid_vector(x):
+            return run.report.result(False, False, run.report.empty,
+                                     f"the {what} is invalid: is_state_valid({what}) is False")
+    search = run.search()
     if search.status_type != ob.PlannerStatus.EXACT_SOLUTION:
-        return _no_solution(ss, calls, search, report)
-    return _exact_solution(ss, calls, search, report, x_start, x_goal, goal_state, settings)
+        return run.no_solution(search)
+    return run.exact_solution(search)
 
 
-def _setup(space: OmplSpace, calls: _Callbacks, x_start: np.ndarray, x_goal: np.ndarray,
-           settings: SearchSettings):
-    """OMPL's SimpleSetup with the validators, the objective, the start and the goal."""
-    ss = og.SimpleSetup(space.space)
-    si = ss.getSpaceInformation()
-    if settings.resolution is not None:
-        space.set_resolution(float(settings.resolution))
-    ss.setStateValidityChecker(calls.valid_state)
-    if calls.check_motion is not None:
-        si.setMotionValidator(_PythonMotionValidator(si, calls.motion_valid))
-    # Only the optimizing planners get an objective: given one, PRM would keep improving
-    # its path until the time limit instead of stopping at the first solution.
-    if settings.state_cost is not None:
-        ss.setOptimizationObjective(_MaxStateCostObjective(si, calls.motion_cost, calls.state_cost_of))
-    elif settings.planner in OPTIMIZING_PLANNERS:
-        ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    goal_tolerance = settings.goal_tolerance
-    if goal_tolerance is None:
-        if settings.planner == "KPIECE1":
-            goal_tolerance = _KPIECE_TOLERANCE_FRACTION * space.space.getMaximumExtent()
-        else:
-            goal_tolerance = _EXACT_GOAL_PLANNERS_TOLERANCE
-    start_state, goal_state = space.new_state(x_start), space.new_state(x_goal)
-    ss.setStartAndGoalStates(start_state, goal_state, float(goal_tolerance))
-    return ss, start_state, goal_state
+class _Run:
+    """One run's OMPL problem (SimpleSetup with validators, objective, start and goal) and its steps."""
 
+    def __init__(self, layout: Layout, calls: _Callbacks, settings: SearchSettings, x_start: np.ndarray,
+                 x_goal: np.ndarray) -> None:
+        self.calls, self.settings, self.x_start, self.x_goal = calls, settings, x_start, x_goal
+        self.report = _Report(calls, settings, layout)
+        space = calls.space
+        self.ss = ss = og.SimpleSetup(space.space)
+        self.si = si = ss.getSpaceInformation()
+        if settings.resolution is not None:
+            space.set_resolution(float(settings.resolution))
+        ss.setStateValidityChecker(calls.valid_state)
+        if calls.check_motion is not None:
+            si.setMotionValidator(_PythonMotionValidator(si, calls.motion_valid))
+        # Only the optimizing planners get an objective: given one, PRM would keep improving
+        # its path until the time limit instead of stopping at the first solution.
+        if settings.state_cost is not None:
+            ss.setOptimizationObjective(_MaxStateCostObjective(si, calls.motion_cost, calls.state_cost_of))
+        elif settings.planner in OPTIMIZING_PLANNERS:
+            ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+        goal_tolerance = settings.goal_tolerance
+        if goal_tolerance is None:
+            if settings.planner == "KPIECE1":
+                goal_tolerance = _KPIECE_TOLERANCE_FRACTION * space.space.getMaximumExtent()
+            else:
+                goal_tolerance = _EXACT_GOAL_PLANNERS_TOLERANCE
+        self.start_state, self.goal_state = space.new_state(x_start), space.new_state(x_goal)
+        ss.setStartAndGoalStates(self.start_state, self.goal_state, float(goal_tolerance))
 
-def _search(ss, calls: _Callbacks, settings: SearchSettings) -> _Search:
-    """Run the planner until its termination condition; OMPL's status, time and counts."""
-    name, max_checks = settings.planner, settings.max_checks
-    si = ss.getSpaceInformation()
-    try:
-        ss.setPlanner(_make_planner(name, si, calls.space))
-        ss.setup()
-    except RuntimeError as e:
-        raise PlanningError(f"OMPL could not set up {name}: {e}") from e
-    termination = ob.plannerOrTerminationCondition(
-        ob.timedPlannerTerminationCondition(settings.time_limit),
-        ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()),
-    )
-    if max_checks is not None:
-        counts = calls.counts
+    def search(self) -> _Search:
+        """Run the planner until its termination condition; OMPL's status, time and counts."""
+        ss, si, calls = self.ss, self.si, self.calls
+        name, max_checks = self.settings.planner, self.settings.max_checks
+        try:
+            ss.setPlanner(_make_planner(name, si, calls.space))
+            ss.setup()
+        except RuntimeError as e:
+            raise PlanningError(f"OMPL could not set up {name}: {e}") from e
         termination = ob.plannerOrTerminationCondition(
-            termination, ob.PlannerTerminationCondition(lambda: counts[0] >= max_checks)
+            ob.timedPlannerTerminationCondition(self.settings.time_limit),
+            ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()),
         )
-    t0 = time.perf_counter()
-    try:
-        status = ss.solve(termination)
-    except RuntimeError as e:
-        calls.raise_for(e, f"OMPL failed while planning with {name}")
-    calls.raise_swallowed()
-    planning_time = time.perf_counter() - t0
-    search_counts = list(calls.counts)
-    if calls.check_motion is None:
-        search_counts[1] = si.getMotionValidator().getCheckedMotionCount()
-    vertices = None
-    if name != "BITstar":  # BITstar's getPlannerData keeps the space information alive forever
-        data = ob.PlannerData(si)
-        ss.getPlannerData(data)
-        vertices = data.numVertices()
-        del data
-    budget_hit = max_checks is not None and search_counts[0] >= max_checks
-    limit = f"the budget of {max_checks} validity checks" if budget_hit else f"{settings.time_limit:g} s"
-    if vertices is None:
-        explored = f"after {search_counts[0]} validity checks"
-    else:
-        explored = f"after {vertices} states explored ({search_counts[0]} validity checks)"
-    return _Search(status.asString(), status.getStatus(), planning_time, search_counts, vertices, limit, explored)
+        if max_checks is not None:
+            counts = calls.counts
+            termination = ob.plannerOrTerminationCondition(
+                termination, ob.PlannerTerminationCondition(lambda: counts[0] >= max_checks)
+            )
+        t0 = time.perf_counter()
+        try:
+            status = ss.solve(termination)
+        except RuntimeError as e:
+            calls.raise_for(e, f"OMPL failed while planning with {name}")
+        calls.raise_swallowed()
+        planning_time = time.perf_counter() - t0
+        search_counts = list(calls.counts)
+        if calls.check_motion is None:
+            search_counts[1] = si.getMotionValidator().getCheckedMotionCount()
+        vertices = None
+        if name != "BITstar":  # BITstar's getPlannerData keeps the space information alive forever
+            data = ob.PlannerData(si)
+            ss.getPlannerData(data)
+            vertices = data.numVertices()
+            del data
+        budget_hit = max_checks is not None and search_counts[0] >= max_checks
+        limit = f"the budget of {max_checks} validity checks" if budget_hit else f"{self.settings.time_limit:g} s"
+        if vertices is None:
+            explored = f"after {search_counts[0]} validity checks"
+        else:
+            explored = f"after {vertices} states explored ({search_counts[0]} validity checks)"
+        return _Search(status.asString(), status.getStatus(), planning_time, search_counts, vertices, limit,
+                       explored)
 
+    def no_solution(self, search: _Search) -> PlanResult:
+        """The result of a search without an exact solution (with the closest approach when OMPL has one)."""
+        report = self.report
+        if search.status_type == ob.PlannerStatus.APPROXIMATE_SOLUTION:
+            approximate = np.array([self.calls.to_vector(s) for s in self.ss.getSolutionPath().getStates()])
+            gap = self.ss.getProblemDefinition().getSolutionDifference()
+            return report.after_search(
+                search,
+                False,
+                False,
+                approximate,
+                f"no solution within {search.limit} {search.explored}; the closest approach, returned as the "
+                f"approximate path, ends at distance {gap:.3g} from the goal",
+            )
+        return report.after_search(search, False, False, report.empty,
+                                   f"no solution within {search.limit} {search.explored} ({search.status_text})")
 
-def _no_solution(ss, calls: _Callbacks, search: _Search, report: _Report) -> PlanResult:
-    """The result of a search without an exact solution (with the closest approach when OMPL has one)."""
-    if search.status_type == ob.PlannerStatus.APPROXIMATE_SOLUTION:
-        approximate = np.array([calls.to_vector(s) for s in ss.getSolutionPath().getStates()])
-        gap = ss.getProblemDefinition().getSolutionDifference()
-        return report.after_search(
-            search,
-            False,
-            False,
-            approximate,
-            f"no solution within {search.limit} {search.explored}; the closest approach, returned as the "
-            f"approximate path, ends at distance {gap:.3g} from the goal",
+    def exact_solution(self, search: _Search) -> PlanResult:
+        """Re-check the solution path, simplify it, complete it to the exact goal."""
+        t1 = time.perf_counter()
+        name = self.settings.planner
+        checks = _PathChecks(self.calls, self.si)
+        raw = self.ss.getSolutionPath()
+        raw_states = list(raw.getStates())
+        raw_vectors = [self.calls.to_vector(s) for s in raw_states]
+        failure = checks.first_failure(raw_vectors, raw_states)
+        if failure is not None:
+            return self.report.after_search(
+                search,
+                False,
+                True,
+                np.array(raw_vectors),
+                f"{name} returned a path that fails the re-check: {failure}; is_state_valid and "
+                f"check_motion must give the same answer every time they are asked",
+                simplify_time=time.perf_counter() - t1,
+            )
+        notes: list[str] = []
+        vectors, states, simplified = self.simplified(checks, raw, raw_vectors, raw_states, notes)
+        vectors, states = self.to_exact_ends(checks, vectors, states, notes)
+        cost = checks.path_cost(vectors, states)
+        simplify_time = time.perf_counter() - t1
+        del simplified, raw, raw_states, states
+        message = (
+            f"{name} found a path of {len(vectors)} waypoints ({checks.what} {cost:.4g}) in "
+            f"{search.planning_time:.3g} s {search.explored}"
         )
-    return report.after_search(search, False, False, report.empty,
-                               f"no solution within {search.limit} {search.explored} ({search.status_text})")
+        if notes:
+            message += "; " + "; ".join(notes)
+        return self.report.after_search(search, True, True, np.array(vectors), message,
+                                        simplify_time=simplify_time, cost=cost)
 
+    def simplified(self, checks: _PathChecks, raw, raw_vectors, raw_states, notes: list[str]):
+        """The simplified path if it passes the re-check and costs no more, else the raw one.
 
-def _exact_solution(ss, calls: _Callbacks, search: _Search, report: _Report, x_start: np.ndarray,
-                    x_goal: np.ndarray, goal_state, settings: SearchSettings) -> PlanResult:
-    """Re-check the solution path, simplify it, complete it to the exact goal."""
-    t1 = time.perf_counter()
-    checks = _PathChecks(calls, ss.getSpaceInformation())
-    raw = ss.getSolutionPath()
-    raw_states = list(raw.getStates())
-    raw_vectors = [calls.to_vector(s) for s in raw_states]
-    failure = checks.first_failure(raw_vectors, raw_states)
-    if failure is not None:
-        return report.after_search(
-            search,
-            False,
-            True,
-            np.array(raw_vectors),
-            f"{settings.planner} returned a path that fails the re-check: {failure}; is_state_valid and "
-            f"check_motion must give the same answer every time they are asked",
-            simplify_time=time.perf_counter() - t1,
-        )
-    notes: list[str] = []
-    vectors, states, simplified = _simplified(ss, raw, checks, raw_vectors, raw_states, notes, settings)
-    vectors, states = _to_exact_ends(checks, vectors, states, x_start, x_goal, goal_state, notes)
-    cost = checks.path_cost(vectors, states)
-    simplify_time = time.perf_counter() - t1
-    del simplified, raw, raw_states, states
-    message = (
-        f"{settings.planner} found a path of {len(vectors)} waypoints ({checks.what} {cost:.4g}) in "
-        f"{search.planning_time:.3g} s {search.explored}"
-    )
-    if notes:
-        message += "; " + "; ".join(notes)
-    return report.after_search(search, True, True, np.array(vectors), message, simplify_time=simplify_time,
-                               cost=cost)
+        Returns:
+            (vectors, states, the simplified OMPL path, which owns its states, or None).
+        """
+        if not (self.settings.simplify and len(raw_states) > 2):
+            return raw_vectors, raw_states, None
+        simplified = og.PathGeometric(raw)
+        calls = self.calls
+        try:
+            self.ss.getPathSimplifier().simplify(simplified,
+                                                 ob.timedPlannerTerminationCondition(self.settings.time_limit))
+        except RuntimeError as e:
+            calls.raise_for(e, "OMPL failed while simplifying the path")
+        calls.raise_swallowed()
+        states = list(simplified.getStates())
+        vectors = [calls.to_vector(s) for s in states]
+        failure = checks.first_failure(vectors, states)
+        if failure is not None:
+            notes.append(f"the simplified path failed the re-check ({failure}), so the unsimplified path is returned")
+            return raw_vectors, raw_states, simplified
+        raw_cost, simplified_cost = checks.path_cost(raw_vectors, raw_states), checks.path_cost(vectors, states)
+        if simplified_cost > raw_cost:
+            notes.append(
+                f"simplification raised the path's {checks.what} from {raw_cost:.4g} to {simplified_cost:.4g}, "
+                f"so the unsimplified path is returned"
+            )
+            return raw_vectors, raw_states, simplified
+        notes.append(f"simplified from {len(raw_states)} waypoints ({checks.what} {raw_cost:.4g})")
+        return vectors, states, simplified
+
+    def to_exact_ends(self, checks: _PathChecks, vectors, states, notes: list[str]):
+        """The path with the exact start and goal vectors (completed by a checked motion when it stops short).
+
+        The planner's copies went through the OMPL state (and a quaternion for SO(3) rotations).
+        """
+        vectors = list(vectors)
+        states = list(states)
+        vectors[0] = self.x_start
+        end_gap = self.calls.space.space.distance(states[-1], self.goal_state)
+        if end_gap <= 1e-12:
+            vectors[-1] = self.x_goal
+        elif checks.segment_valid(vectors[-1], self.x_goal, states[-1], self.goal_state):
+            vectors.append(self.x_goal)
+            states.append(self.goal_state)
+        else:
+            notes.append(
+                f"the path ends at distance {end_gap:.3g} from the goal (within goal_tolerance); "
+                f"the motion to the exact goal is invalid"
+            )
+        return vectors, states
 
 
 class _PathChecks:
@@ -680,58 +735,3 @@ class _PathChecks:
             layout = calls.space.layout
             return sum(layout.distance(a, b) for a, b in zip(vectors[:-1], vectors[1:], strict=True))
         return max(calls.motion_cost(a, b) for a, b in zip(states[:-1], states[1:], strict=True))
-
-
-def _simplified(ss, raw, checks: _PathChecks, raw_vectors, raw_states, notes: list[str],
-                settings: SearchSettings):
-    """The simplified path if it passes the re-check and costs no more, else the raw one.
-
-    Returns:
-        (vectors, states, the simplified OMPL path, which owns its states, or None).
-    """
-    if not (settings.simplify and len(raw_states) > 2):
-        return raw_vectors, raw_states, None
-    simplified = og.PathGeometric(raw)
-    calls = checks.calls
-    try:
-        ss.getPathSimplifier().simplify(simplified, ob.timedPlannerTerminationCondition(settings.time_limit))
-    except RuntimeError as e:
-        calls.raise_for(e, "OMPL failed while simplifying the path")
-    calls.raise_swallowed()
-    states = list(simplified.getStates())
-    vectors = [calls.to_vector(s) for s in states]
-    failure = checks.first_failure(vectors, states)
-    if failure is not None:
-        notes.append(f"the simplified path failed the re-check ({failure}), so the unsimplified path is returned")
-        return raw_vectors, raw_states, simplified
-    raw_cost, simplified_cost = checks.path_cost(raw_vectors, raw_states), checks.path_cost(vectors, states)
-    if simplified_cost > raw_cost:
-        notes.append(
-            f"simplification raised the path's {checks.what} from {raw_cost:.4g} to {simplified_cost:.4g}, "
-            f"so the unsimplified path is returned"
-        )
-        return raw_vectors, raw_states, simplified
-    notes.append(f"simplified from {len(raw_states)} waypoints ({checks.what} {raw_cost:.4g})")
-    return vectors, states, simplified
-
-
-def _to_exact_ends(checks: _PathChecks, vectors, states, x_start, x_goal, goal_state, notes: list[str]):
-    """The path with the exact start and goal vectors (completed by a checked motion when it stops short).
-
-    The planner's copies went through the OMPL state (and a quaternion for SO(3) rotations).
-    """
-    vectors = list(vectors)
-    states = list(states)
-    vectors[0] = x_start
-    end_gap = checks.calls.space.space.distance(states[-1], goal_state)
-    if end_gap <= 1e-12:
-        vectors[-1] = x_goal
-    elif checks.segment_valid(vectors[-1], x_goal, states[-1], goal_state):
-        vectors.append(x_goal)
-        states.append(goal_state)
-    else:
-        notes.append(
-            f"the path ends at distance {end_gap:.3g} from the goal (within goal_tolerance); "
-            f"the motion to the exact goal is invalid"
-        )
-    return vectors, states
