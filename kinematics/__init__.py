@@ -1,15 +1,9 @@
 """Symbolic and numeric kinematics of parallel (closed-chain) robots."""
 
-from .analysis import ModelAnalysis, analyze
-from .assembly import AssemblyResult, assemble, solve_closure
-from .builder import MechanismBuilder
-from .elimination import eliminate, left_null_space
-from .exceptions import AssemblyError, KinematicsError, RobotDefinitionError, UnknownRobotError
-from .library import library_names, library_path, load_mechanism, resolve_robot
-from .robot import Robot
-from .robot_file import load_robot_file, parse_robot
-from .rotations import euler_xyz_to_matrix, homogeneous, matrix_to_euler_xyz
-from .singularity import (
+from .analysis.assembly import AssemblyResult, assemble, solve_closure
+from .analysis.elimination import eliminate, left_null_space
+from .analysis.mobility import ModelAnalysis, analyze
+from .analysis.singularity import (
     DEFAULT_THRESHOLD,
     KINDS,
     SingularityMeasure,
@@ -17,8 +11,10 @@ from .singularity import (
     scaled_blocks,
     singularity_report,
 )
-from .symbolic import Equation, SymbolicModel, Variable
-from .topology import (
+from .description.builder import MechanismBuilder
+from .description.library import library_names, library_path, load_mechanism, resolve_robot
+from .description.robot_file import load_robot_file, parse_robot
+from .description.topology import (
     Constraint,
     ConstraintKind,
     Joint,
@@ -30,6 +26,10 @@ from .topology import (
     SerialLink,
     VariableKind,
 )
+from .exceptions import AssemblyError, KinematicsError, RobotDefinitionError, UnknownRobotError
+from .model.symbolic import Equation, SymbolicModel, Variable
+from .robot import Robot
+from .rotations import euler_xyz_to_matrix, homogeneous, matrix_to_euler_xyz
 
 __all__ = [
     "AssemblyError", "AssemblyResult", "Constraint", "ConstraintKind", "Equation", "Joint",
@@ -50,14 +50,15 @@ __all__ = [
 # The numeric layer (compiled kernels, solvers, velocities, motion) imports numba; it is
 # loaded on first use so that ``import kinematics`` stays as light as the symbolic core.
 _LAZY = {
-    "Kernels": "kernels", "load_kernels": "kernels",
-    "Solution": "solvers", "WorkingMode": "solvers", "check_configuration": "solvers",
-    "forward_kinematics": "solvers", "inverse_kinematics": "solvers", "working_mode": "solvers",
-    "Velocities": "velocity", "forward_velocity": "velocity", "inverse_velocity": "velocity",
-    "passive_velocity": "velocity",
-    "Motion": "motion", "MotionStop": "motion", "motion_to_dict": "motion",
-    "simulate_motion": "motion",
-    "Chain": "chain", "attached_poses": "chain",
+    "Kernels": "kernels.runtime", "load_kernels": "kernels.runtime",
+    "Chain": "kernels.chain", "attached_poses": "kernels.chain",
+    "Solution": "motion.solvers", "WorkingMode": "motion.solvers",
+    "check_configuration": "motion.solvers", "forward_kinematics": "motion.solvers",
+    "inverse_kinematics": "motion.solvers", "working_mode": "motion.solvers",
+    "Velocities": "motion.velocity", "forward_velocity": "motion.velocity",
+    "inverse_velocity": "motion.velocity", "passive_velocity": "motion.velocity",
+    "Motion": "motion.simulation", "MotionStop": "motion.simulation",
+    "motion_to_dict": "motion.simulation", "simulate_motion": "motion.simulation",
 }
 
 

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import ModelAnalysis, analyze
-from .library import load_mechanism
-from .singularity import SingularityReport, singularity_report
-from .symbolic import SymbolicModel
-from .topology import Mechanism
+from .analysis.mobility import ModelAnalysis, analyze
+from .analysis.singularity import SingularityReport, singularity_report
+from .description.library import load_mechanism
+from .description.topology import Mechanism
+from .model.symbolic import SymbolicModel
 
 
 class Robot:
@@ -60,18 +60,18 @@ class Robot:
     @functools.cached_property
     def kernels(self):
         """Compiled numeric kernels (:mod:`kinematics.kernels`), from the disk cache when possible."""
-        from .kernels import load_kernels
+        from .kernels.runtime import load_kernels
 
         return load_kernels(self.model, lambda: self.analysis)
 
     def inverse_kinematics(self, x_op, guess=None, **options):
-        """Joint values placing the platform at ``x_op`` (:func:`kinematics.solvers.inverse_kinematics`)."""
-        from .solvers import inverse_kinematics
+        """Joint values placing the platform at ``x_op`` (:func:`kinematics.motion.solvers.inverse_kinematics`)."""
+        from .motion.solvers import inverse_kinematics
 
         return inverse_kinematics(self, x_op, guess, **options)
 
     def forward_kinematics(self, q_a, guess=None, **options):
-        """Platform pose for actuator values ``q_a`` (:func:`kinematics.solvers.forward_kinematics`)."""
-        from .solvers import forward_kinematics
+        """Platform pose for actuator values ``q_a`` (:func:`kinematics.motion.solvers.forward_kinematics`)."""
+        from .motion.solvers import forward_kinematics
 
         return forward_kinematics(self, q_a, guess, **options)

@@ -1,10 +1,9 @@
-"""Tests of the compiled chain walk (kinematics.chain)."""
+"""Tests of the compiled chain walk (kinematics.kernels.chain)."""
 
 import numpy as np
 import pytest
 
-from kinematics import Robot, library_names
-from kinematics.chain import Chain, attached_poses
+from kinematics import Chain, Robot, attached_poses, library_names
 
 
 @pytest.mark.parametrize("name", library_names())

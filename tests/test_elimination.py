@@ -3,9 +3,7 @@
 import numpy as np
 import pytest
 
-from kinematics import Robot, left_null_space
-from kinematics.elimination import eliminate
-from kinematics.singularity import scaled_blocks
+from kinematics import Robot, eliminate, left_null_space, scaled_blocks
 
 
 @pytest.mark.parametrize("method", ["svd", "gram-schmidt"])

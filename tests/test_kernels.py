@@ -10,9 +10,9 @@ import sys
 import numpy as np
 import pytest
 
+from kinematics import SymbolicModel, analyze, library_path, parse_robot
 from kinematics import kernels as kn
-from kinematics import parse_robot
-from kinematics.library import library_path
+from kinematics.kernels import numerics
 
 
 def _assembled_states(robot, n: int, seed: int, spread: float = 0.05) -> list[np.ndarray]:
@@ -111,20 +111,21 @@ def test_small_closed_forms_match_numpy():
     for sv in [(1, 1, 1), (1, 1 + 1e-8, 1e-3), (1, 1e-3, 1e-3), (1, 0.5, 0.5), (1, 0.3, 0.2), (2, 1e-4, 1e-9)]:
         for _ in range(50):
             W = rot(3) @ np.diag(sv) @ rot(3).T * rng.uniform(0.1, 10)
-            ok, *s = kn._sv3.py_func(W)
+            ok, *s = numerics.singular_values_3x3.py_func(W)
             if ok:
                 sn = np.linalg.svd(W, compute_uv=False)
                 assert np.max(np.abs(np.array(s) - sn)) <= 1e-12 * sn[0]
-            smin = kn._sigma(W, 3, np.empty((3, 3)), np.empty(3))
+            smin = numerics.ranked_singular_value(W, 3, np.empty((3, 3)), np.empty(3))
             assert abs(smin - np.linalg.svd(W, compute_uv=False)[2]) <= 1e-13 * np.linalg.norm(W)
     for sv in [(1, 1), (1, 1 + 1e-9), (1, 1e-7)]:
         W = rot(2) @ np.diag(sv) @ rot(2)
-        np.testing.assert_allclose(kn._sv2.py_func(W), np.linalg.svd(W, compute_uv=False), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(numerics.singular_values_2x2.py_func(W), np.linalg.svd(W, compute_uv=False),
+                                   rtol=0, atol=1e-15)
     for n in (1, 2, 3, 5):
         A = rng.normal(size=(n, n)) + 3 * np.eye(n)
         b = rng.normal(size=n)
         y = b.copy()
-        assert kn._solve_small.py_func(A.copy(), y, n)
+        assert numerics.solve_small.py_func(A.copy(), y, n)
         np.testing.assert_allclose(A @ y, b, atol=1e-12)
 
 
@@ -166,12 +167,10 @@ def _mechanism(side: float):
 
 def test_cache_key_changes_with_the_mechanism_and_rebuilds(tmp_path):
     """A changed mechanism gets a new key directory and is generated afresh; the old one stays a hit."""
-    from kinematics.symbolic import SymbolicModel
-
     m1, m2 = SymbolicModel(_mechanism(50.0)), SymbolicModel(_mechanism(52.0))
     assert kn.cache_key(m1.mechanism) != kn.cache_key(m2.mechanism)
-    a = kn.prepare_module(m1, lambda: __import__("kinematics").analyze(m1), tmp_path)
-    b = kn.prepare_module(m2, lambda: __import__("kinematics").analyze(m2), tmp_path)
+    a = kn.prepare_module(m1, lambda: analyze(m1), tmp_path)
+    b = kn.prepare_module(m2, lambda: analyze(m2), tmp_path)
     assert a.rebuilt and b.rebuilt and a.directory != b.directory
     assert "50" in a.module_file.read_text() and "52" in b.module_file.read_text()
     again = kn.prepare_module(m1, lambda: pytest.fail("analysis must not be needed on a hit"), tmp_path)
@@ -182,9 +181,6 @@ def test_cache_key_changes_with_the_mechanism_and_rebuilds(tmp_path):
                                     "garble-numba-index"])
 def test_corrupted_cache_is_detected_and_rebuilt(tmp_path, damage):
     """A garbled, truncated or unverifiable cache file is never trusted: the module is regenerated."""
-    from kinematics import analyze
-    from kinematics.symbolic import SymbolicModel
-
     model = SymbolicModel(_mechanism(50.0))
     first = kn.prepare_module(model, lambda: analyze(model), tmp_path)
     good = first.module_file.read_text(encoding="utf-8")

@@ -10,11 +10,18 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from kinematics import ConstraintKind, MechanismBuilder, Robot, analyze, library_names
-from kinematics.assembly import solve_closure
-from kinematics.rotations import euler_xyz_to_matrix, matrix_to_euler_xyz
-from kinematics.singularity import KINDS
-from kinematics.symbolic import SymbolicModel
+from kinematics import (
+    KINDS,
+    ConstraintKind,
+    MechanismBuilder,
+    Robot,
+    SymbolicModel,
+    analyze,
+    euler_xyz_to_matrix,
+    library_names,
+    matrix_to_euler_xyz,
+    solve_closure,
+)
 
 ASSEMBLY_RTOL = 1e-10
 """max |F| at the assembled reference, relative to the robot's characteristic length."""

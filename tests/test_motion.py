@@ -7,8 +7,7 @@ import math
 
 import numpy as np
 
-from kinematics import check_configuration, forward_kinematics, simulate_motion
-from kinematics.singularity import DEFAULT_THRESHOLD, KINDS
+from kinematics import DEFAULT_THRESHOLD, KINDS, check_configuration, forward_kinematics, simulate_motion
 from planner.cli import main as cli_main
 
 

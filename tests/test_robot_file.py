@@ -11,10 +11,10 @@ from kinematics import (
     MechanismBuilder,
     Robot,
     RobotDefinitionError,
+    library_path,
     load_robot_file,
     parse_robot,
 )
-from kinematics.library import library_path
 
 GOOD = """
 name = "one-leg"

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from kinematics import (
+    ConstraintKind,
     KinematicsError,
     check_configuration,
+    euler_xyz_to_matrix,
     forward_kinematics,
     forward_velocity,
     inverse_kinematics,
@@ -17,8 +19,6 @@ from kinematics import (
     passive_velocity,
     working_mode,
 )
-from kinematics.rotations import euler_xyz_to_matrix
-from kinematics.topology import ConstraintKind
 
 
 def _poses(robot, n: int, seed: int, spread: float) -> np.ndarray:

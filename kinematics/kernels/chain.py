@@ -15,7 +15,7 @@ import math
 import numba
 import numpy as np
 
-from .topology import JointKind, MobileLink, SerialLink
+from ..description.topology import JointKind, MobileLink, SerialLink
 
 _BASE, _R, _P, _U, _S, _MOBILE = 0, 1, 2, 3, 4, 5
 _KIND = {JointKind.R: _R, JointKind.P: _P, JointKind.U: _U, JointKind.S: _S}

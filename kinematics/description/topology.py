@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..rotations import euler_xyz_to_matrix, homogeneous
+
 
 class JointKind(enum.Enum):
     """Joint kinds and the order of their variables (DESIGN.md conventions)."""
@@ -72,8 +74,6 @@ class Placement:
 
     def matrix(self) -> np.ndarray:
         """Homogeneous matrix, shape (4, 4)."""
-        from .rotations import euler_xyz_to_matrix, homogeneous
-
         return homogeneous(euler_xyz_to_matrix(*self.rotation), np.array(self.translation))
 
     @property

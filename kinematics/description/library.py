@@ -5,7 +5,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from .exceptions import UnknownRobotError
+from ..exceptions import UnknownRobotError
 from .robot_file import load_robot_file
 from .topology import Mechanism
 

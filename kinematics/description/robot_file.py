@@ -13,9 +13,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ._expr import ExpressionError, evaluate
+from ..exceptions import RobotDefinitionError
 from .builder import MechanismBuilder
-from .exceptions import RobotDefinitionError
+from .expressions import ExpressionError, evaluate
 from .topology import Mechanism
 
 _TOP_KEYS = {

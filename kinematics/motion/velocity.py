@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .exceptions import KinematicsError
+from ..exceptions import KinematicsError
 
 INVERTIBLE_RTOL = 1e-12
 """A square B (or A) counts as invertible when sigma_min > INVERTIBLE_RTOL * max(1, sigma_max)."""

@@ -13,8 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from .rotations import sym_homogeneous, sym_rot
-from .topology import (
+from ..description.topology import (
     LENGTH_COMPONENTS,
     ConstraintKind,
     JointKind,
@@ -24,6 +23,7 @@ from .topology import (
     SerialLink,
     VariableKind,
 )
+from ..rotations import sym_homogeneous, sym_rot
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,8 @@ def _num(v: float) -> sp.Expr:
     return sp.Float(v)
 
 
-def _placement_matrix(p: Placement) -> sp.Matrix:
+def placement_matrix(p: Placement) -> sp.Matrix:
+    """A placement as an exact-where-possible sympy 4x4 matrix."""
     M = p.matrix()
     return sp.Matrix(4, 4, [_num(float(v)) for v in M.ravel()])
 
@@ -177,7 +178,7 @@ class SymbolicModel:
             x[self.variable(label).index] = value
         return x
 
-    # -- numeric evaluation (plain lambdify; compiled kernels live in kernels.py) -----
+    # -- numeric evaluation (plain lambdify; the compiled kernels are kinematics.kernels) --
     @functools.cached_property
     def f_numeric(self):
         """F as a numpy function of X, returning (n_eq,)."""
@@ -220,7 +221,7 @@ class SymbolicModel:
             q = [self._by_label[f"{name}.{c}"] for c in link.joint.kind.components]
             T = self._transform(link.father)
             if not link.placement.is_identity:
-                T = T * _placement_matrix(link.placement)
+                T = T * placement_matrix(link.placement)
             T = T * _joint_motion(link.joint.kind, q)
         else:
             v = {c: self._by_label.get(f"{name}.{c}", sp.Integer(0)) for c in ("rx", "ry", "rz", "x", "y", "z")}
@@ -245,7 +246,7 @@ class SymbolicModel:
                 diff = Ti[:3, :3] * sp.Matrix(list(map(_num, c.a))) - Tj[:3, :3] * sp.Matrix(list(map(_num, c.b)))
                 rows += [(diff[k], c.label, "xyz"[k], False) for k in range(3)]
             else:
-                Tc = _placement_matrix(c.placement)
+                Tc = placement_matrix(c.placement)
                 Ri, Rj, Rc = Ti[:3, :3], Tj[:3, :3], Tc[:3, :3]
                 pos = Ri.T * (Tj[:3, 3] - Ti[:3, 3]) - Tc[:3, 3]
                 rows += [(pos[k], c.label, "xyz"[k], True) for k in range(3)]

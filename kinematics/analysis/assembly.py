@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import AssemblyError
+from ..description.topology import ConstraintKind
+from ..exceptions import AssemblyError
 
 
 @dataclass(frozen=True)
@@ -112,8 +113,6 @@ def _check_welds(model, x: np.ndarray) -> None:
     Its orientation rows (the skew part of E = Rc^T Ri^T Rj) also vanish when E is a
     half-turn; a true weld has E = I, trace 3. Anything more than 90 deg off is refused.
     """
-    from .topology import ConstraintKind
-
     welds = [c for c in model.mechanism.constraints if c.kind is ConstraintKind.LINK]
     if not welds:
         return

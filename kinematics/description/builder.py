@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 
-from .exceptions import RobotDefinitionError
+from ..exceptions import RobotDefinitionError
 from .topology import (
     MOBILE_COMPONENTS,
     Constraint,

@@ -1,6 +1,6 @@
 """Simulated motion (paper §4.2): drive the actuators or the platform, watch every singularity.
 
-Each step predicts with the velocity model (eq. 11, 13; :mod:`kinematics.velocity`) and
+Each step predicts with the velocity model (eq. 11, 13; :mod:`kinematics.motion.velocity`) and
 corrects onto F = 0 with Newton (the compiled kernels), with an adaptive step. After each
 step the scaled measures of N, A and B, the working-mode signature (signs of det A, det B
 and of each leg block) and the joint limits are checked. The simulation stops *before*
@@ -13,7 +13,7 @@ and of each leg block) and the joint limits are checked. The simulation stops *b
 
 and locates the event by bisection: the last state returned is on the safe side, within
 ``locate_tol`` (in the path parameter) of the event. The report names the matrix and
-the kind of singularity (:data:`kinematics.singularity.KINDS`) and keeps the measures'
+the kind of singularity (:data:`kinematics.analysis.singularity.KINDS`) and keeps the measures'
 history.
 
 A path is either a sequence of waypoints of the driven coordinates (X_op for
@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernels as kn
-from .exceptions import KinematicsError
-from .singularity import DEFAULT_THRESHOLD, KINDS, representation_singularities
+from ..analysis.singularity import DEFAULT_THRESHOLD, KINDS, representation_singularities
+from ..exceptions import KinematicsError
+from ..kernels import layout as kn
 from .solvers import forward_kinematics, inverse_kinematics
 from .velocity import forward_velocity, inverse_velocity
 
@@ -59,7 +59,7 @@ class MotionStop:
     matrix: str | None = None
     """"N", "A" or "B" for a singularity (or a working-mode change through one)."""
     kind: str | None = None
-    """Meaning of the singularity (kinematics.singularity.KINDS), or another description."""
+    """Meaning of the singularity (kinematics.analysis.singularity.KINDS), or another description."""
     detection: str | None = None
     """"threshold" (sigma below its threshold) or "sign change" (a determinant changed sign)."""
     sigma: dict[str, float] = field(default_factory=dict)
@@ -208,7 +208,7 @@ def simulate_motion(
         start: configuration (n_x,) the robot starts from; default the working-mode
             reference. For a function path the start is solved at ``f(0)`` from it.
         thresholds: {"N", "A", "B"} thresholds on the scaled measures (default
-            kinematics.singularity.DEFAULT_THRESHOLD).
+            kinematics.analysis.singularity.DEFAULT_THRESHOLD).
         check_limits: stop at joint limits.
         max_step: largest step of the driven coordinates per internal step, in scaled
             units (rad, or length / L).
@@ -466,10 +466,8 @@ def _stop_report(robot, k, p: _Path, problem: str, safe: _State, bad: _State, th
 
 
 def _limit(robot, state: _State) -> str:
-    from .solvers import _limit_text
-
     code = int(state.info[kn.I_LIMIT])
-    return _limit_text(robot, state.x, code) if code >= 0 else "a joint limit"
+    return robot.kernels.limit_text(state.x, code) if code >= 0 else "a joint limit"
 
 
 def _motion(robot, drive, p: _Path, out_s, out_x, out_info, hist_s, hist_sig, stop, steps, rejected, k) -> Motion:

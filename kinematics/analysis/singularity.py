@@ -7,8 +7,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..description.topology import JointKind, MobileLink, SerialLink
+from ..rotations import euler_xyz_to_matrix, matrix_to_euler_xyz, rot_x, rot_y, rot_z
 from .elimination import eliminate, numeric_rank
-from .topology import JointKind, MobileLink, SerialLink
 
 KINDS = {
     "N": "passive (constraint) singularity: the passive joints are not determined by the "
@@ -196,8 +197,6 @@ def _body_rotation_columns(model, x: np.ndarray, idx: tuple[int, int, int], h: f
     F depends on the triple only through R, so F can be evaluated at the Euler angles of
     the rotated R even at gimbal lock, where the angles themselves are not smooth.
     """
-    from .rotations import euler_xyz_to_matrix, matrix_to_euler_xyz, rot_x, rot_y, rot_z
-
     R = euler_xyz_to_matrix(*x[list(idx)])
     cols = []
     for turn in (rot_x, rot_y, rot_z):

@@ -30,13 +30,12 @@ nothing is returned silently wrong.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernels as kn
-from .exceptions import KinematicsError
+from ..exceptions import KinematicsError
+from ..kernels import layout as kn
 
 CONTINUATION_STEPS = (2, 4, 8, 16, 32, 64)
 """Numbers of sub-steps tried, in turn, when a direct solve fails."""
@@ -144,17 +143,6 @@ def _labels(robot, idx) -> list[str]:
     return [robot.model.variables[int(i)].label for i in idx]
 
 
-def _limit_text(robot, x: np.ndarray, code: int) -> str:
-    k = robot.kernels
-    name = k.limit_name(code)
-    if code < k.n_x:
-        return f"{name}, value {x[code]:.6g}"
-    cones = k.module.CONE_RX, k.module.CONE_RY
-    j = code - k.n_x
-    c = math.cos(x[cones[0][j]]) * math.cos(x[cones[1][j]])
-    return f"{name}, tilt {math.degrees(math.acos(max(-1.0, min(1.0, c)))):.4g} deg"
-
-
 def _worst_equations(robot, x: np.ndarray, n: int = 3) -> str:
     r = robot.kernels.residual(x)
     worst = np.argsort(-np.abs(r))[:n]
@@ -169,7 +157,7 @@ def _solution(robot, x: np.ndarray, info: np.ndarray, status: int, what: str,
     in_mode = converged and bool(info[kn.I_IN_MODE])
     limits_ok = converged and bool(info[kn.I_LIMITS_OK])
     code = int(info[kn.I_LIMIT])
-    limit = _limit_text(robot, x, code) if converged and code >= 0 else None
+    limit = k.limit_text(x, code) if converged and code >= 0 else None
     sig = info[kn.I_SIGNATURE: kn.I_SIGNATURE + len(k.ref_signature)].astype(np.int64)
     sigma = {"N": float(info[kn.I_SIGMA_N]), "A": float(info[kn.I_SIGMA_A]), "B": float(info[kn.I_SIGMA_B])}
     res = float(info[kn.I_RESIDUAL])
@@ -268,7 +256,7 @@ def inverse_kinematics(
         tol: tolerance on ||F||_2 [length unit].
         max_iter: Newton iterations per solve.
         thresholds: singularity thresholds {"N", "A", "B"} (default
-            kinematics.singularity.DEFAULT_THRESHOLD); only reported.
+            kinematics.analysis.singularity.DEFAULT_THRESHOLD); only reported.
         check_limits: check joint limits.
         continuation: when the direct solve fails, approach ``x_op`` in sub-steps.
     """

@@ -1,0 +1,1 @@
+"""Analysis of a model at assembled configurations: assembly, mobility, elimination, singularity measures."""

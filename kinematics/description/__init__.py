@@ -1,0 +1,1 @@
+"""Describing a mechanism: topology dataclasses, the builder, robot files and the library of standard robots."""

@@ -1,0 +1,73 @@
+"""Layout of the arrays the compiled kernels exchange: ``params``, ``info``, status bits, modes."""
+
+from __future__ import annotations
+
+# Layout of the ``params`` array given to ik / fk / measure.
+P_TOL = 0
+"""Tolerance on ||F||_2 [length unit]."""
+P_MAX_ITER = 1
+"""Maximal number of Newton iterations."""
+P_TH_N = 2
+"""Threshold on sigma_N (dimensionless)."""
+P_TH_A = 3
+"""Threshold on sigma_A."""
+P_TH_B = 4
+"""Threshold on sigma_B."""
+P_MAX_STEP = 5
+"""Largest Newton step per unknown, in scaled units (rad, or length / L)."""
+P_CHECK_LIMITS = 6
+"""1.0 to check joint limits, 0.0 to skip them."""
+P_MEASURE = 7
+"""1.0 to compute the singularity measures and the working-mode signature, 0.0 to skip
+them (then those info entries are nan and the status has no S_WRONG_MODE / S_SINGULAR)."""
+N_PARAMS = 8
+
+# Layout of the ``info`` array written by ik / fk / measure.
+I_CONVERGED = 0
+"""1.0 when ||F||_2 <= tol."""
+I_RESIDUAL = 1
+"""||F||_2 at the returned configuration [length unit]."""
+I_ITERATIONS = 2
+"""Newton iterations used."""
+I_SIGMA_N = 3
+"""Scaled r-th singular value of N (nan when not converged)."""
+I_SIGMA_A = 4
+"""Scaled r-th singular value of A."""
+I_SIGMA_B = 5
+"""Scaled r-th singular value of B."""
+I_DET_A = 6
+"""Sign of det A where square (canonical orientation of O), else 0."""
+I_DET_B = 7
+"""Sign of det B where square, else 0."""
+I_IN_MODE = 8
+"""1.0 when the working-mode signature equals the reference's."""
+I_MODE_ENTRY = 9
+"""First signature entry that differs from the reference (-1: none)."""
+I_LIMITS_OK = 10
+"""1.0 when every joint limit holds (or limits are not checked)."""
+I_LIMIT = 11
+"""Code of the first violated limit (-1: none): a variable index, or n_x + cone index."""
+I_FALSE_ROOT = 12
+"""Index of the first link-coincidence constraint met at a false (half-turn) root, -1: none."""
+I_SIGNATURE = 13
+"""Start of the working-mode signature: sign det A, sign det B, sign det of each leg block."""
+
+# Bits of the status returned by ik / fk / measure (0: valid).
+S_NOT_CONVERGED = 1
+S_WRONG_MODE = 2
+S_LIMITS = 4
+S_SINGULAR = 8
+S_FALSE_ROOT = 16
+"""F = 0 but a link-coincidence constraint is met by a half-turn, not a weld (always with 1)."""
+
+IK = 0
+"""Mode of ``solve``: inverse kinematics (target = X_op)."""
+FK = 1
+"""Mode of ``solve``: forward kinematics (target = q_a)."""
+MEASURE = 2
+"""Mode of ``solve``: no solve, only the checks at ``guess``."""
+
+DEFAULT_TOL = 1e-10
+"""Default tolerance on ||F||_2."""
+DEFAULT_MAX_ITER = 50
+DEFAULT_MAX_STEP = 1.0
