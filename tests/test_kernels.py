@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -163,6 +165,42 @@ def test_false_half_turn_root_of_a_link_constraint_is_rejected(robots):
 def _mechanism(side: float):
     text = library_path("3sps-paper").read_text(encoding="utf-8")
     return parse_robot(text.replace("side = 50.0", f"side = {side}"), source="3sps-test.toml")
+
+
+def _imported_modules(path: Path, package: Path) -> set[Path]:
+    """Files of ``package`` that the module at ``path`` imports, at any depth of its code."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    here = path.parent.relative_to(package.parent).parts
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = list(here[: len(here) - node.level + 1]) + (node.module.split(".") if node.module else [])
+            names = [[*base, a.name] for a in node.names] + [base]
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("kinematics"):
+            base = node.module.split(".")
+            names = [[*base, a.name] for a in node.names] + [base]
+        else:
+            continue
+        for parts in names:
+            target = package.parent.joinpath(*parts)
+            if target.with_suffix(".py").is_file():
+                found.add(target.with_suffix(".py"))
+    return found
+
+
+def test_model_sources_cover_every_module_the_generated_code_depends_on():
+    """MODEL_SOURCES lists every module the generator and the compiled helpers import, transitively."""
+    package = Path(kn.__file__).parent.parent
+    todo = [package / "kernels" / "generator.py", package / "kernels" / "numerics.py"]
+    seen: set[Path] = set()
+    while todo:
+        path = todo.pop()
+        if path not in seen:
+            seen.add(path)
+            todo += sorted(_imported_modules(path, package))
+    needed = {p.relative_to(package).as_posix() for p in seen} - {"exceptions.py"}  # error texts only
+    assert needed <= set(kn.MODEL_SOURCES), sorted(needed - set(kn.MODEL_SOURCES))
+    assert "analysis/assembly.py" in needed and "description/topology.py" in needed
 
 
 def test_cache_key_changes_with_the_mechanism_and_rebuilds(tmp_path):

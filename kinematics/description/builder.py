@@ -128,41 +128,14 @@ class MechanismBuilder:
         """
         key = f"links[{len(self._links)}]"
         kind = self._joint_kind(joint, f"{key}.joint")
-        comps = kind.components
-        if active is True:
-            act: tuple[str, ...] = comps
-        elif active is False or active is None:
-            act = ()
-        else:
-            act = tuple(active)
-            for c in act:
-                if c not in comps:
-                    raise RobotDefinitionError(
-                        f"active component {c!r} is not a variable of a {kind.value} joint; "
-                        f"accepted: {', '.join(comps)} or true",
-                        key=f"{key}.active",
-                    )
-        lo = self._bounds(lower, len(comps), f"{key}.lower", kind)
-        hi = self._bounds(upper, len(comps), f"{key}.upper", kind)
-        for i, (a, b) in enumerate(zip(lo, hi, strict=True)):
-            if a is not None and b is not None and a > b:
-                raise RobotDefinitionError(
-                    f"lower bound {a} of {comps[i]} exceeds upper bound {b}", key=f"{key}.limits"
-                )
-        if cone is not None:
-            _finite(cone, f"{key}.cone", "cone angle")
-            if kind not in (JointKind.U, JointKind.S) or not 0 < cone <= math.pi:
-                raise RobotDefinitionError(
-                    f"a cone angle applies to U and S joints and lies in (0, 180] deg; "
-                    f"got {math.degrees(cone):g} deg on a {kind.value} joint",
-                    key=f"{key}.cone",
-                )
+        act = self._active_components(active, kind, f"{key}.active")
+        limits = self._joint_limits(lower, upper, cone, kind, key)
         if radius is not None and (_finite(radius, f"{key}.radius", "radius") <= 0):
             raise RobotDefinitionError(f"radius must be > 0, got {radius}", key=f"{key}.radius")
         link = SerialLink(
             name=self._new_name(name, f"{key}.name"),
             father=father,
-            joint=Joint(kind=kind, active=act, limits=JointLimits(lo, hi, cone)),
+            joint=Joint(kind=kind, active=act, limits=limits),
             placement=Placement(
                 _vector3(offset, f"{key}.offset", "offset"),
                 _vector3(rotation, f"{key}.rotation", "rotation"),
@@ -280,7 +253,33 @@ class MechanismBuilder:
     def build(self) -> Mechanism:
         """Check the whole description and return the :class:`Mechanism`."""
         names = {self._base} | {link.name for link in self._links}
-        serial = {link.name: link for link in self._links if isinstance(link, SerialLink)}
+        self._check_fathers(names)
+        self._check_no_cycle()
+        self._check_constraints(names)
+        mech = Mechanism(
+            name=self._name,
+            links=tuple(self._links),
+            constraints=tuple(self._constraints),
+            base=self._base,
+            length_unit=self._unit,
+            reference=tuple(self._reference.items()),
+            characteristic_length=self._char_length,
+            parameters=tuple(self._parameters.items()),
+            description=self._description,
+            source=self._source,
+        )
+        self._check_reference(set(mech.variable_labels()))
+        if not any(
+            isinstance(link, SerialLink) and link.joint.active for link in self._links
+        ):
+            raise RobotDefinitionError(
+                "no joint is actuated: mark at least one joint `active = true`", key="links"
+            )
+        return mech
+
+    # -- checks of the whole -----------------------------------------------------------
+    def _check_fathers(self, names: set[str]) -> None:
+        """Every serial link's father exists."""
         for i, link in enumerate(self._links):
             if isinstance(link, SerialLink) and link.father not in names:
                 raise RobotDefinitionError(
@@ -288,6 +287,10 @@ class MechanismBuilder:
                     f"available: {', '.join(sorted(names - {link.name}))}",
                     key=f"links[{i}].father",
                 )
+
+    def _check_no_cycle(self) -> None:
+        """Following fathers from any serial link ends at the base or a mobile link."""
+        serial = {link.name: link for link in self._links if isinstance(link, SerialLink)}
         for i, link in enumerate(self._links):
             if isinstance(link, SerialLink):
                 seen = [link.name]
@@ -302,6 +305,9 @@ class MechanismBuilder:
                         )
                     seen.append(father)
                     father = serial[father].father
+
+    def _check_constraints(self, names: set[str]) -> None:
+        """Every constraint joins two different, existing links."""
         for i, c in enumerate(self._constraints):
             for _k, ref in (("first", c.first), ("second", c.second)):
                 if ref not in names:
@@ -314,19 +320,9 @@ class MechanismBuilder:
                 raise RobotDefinitionError(
                     f"constraint joins link {c.first!r} to itself", key=f"constraints[{i}].between"
                 )
-        mech = Mechanism(
-            name=self._name,
-            links=tuple(self._links),
-            constraints=tuple(self._constraints),
-            base=self._base,
-            length_unit=self._unit,
-            reference=tuple(self._reference.items()),
-            characteristic_length=self._char_length,
-            parameters=tuple(self._parameters.items()),
-            description=self._description,
-            source=self._source,
-        )
-        labels = set(mech.variable_labels())
+
+    def _check_reference(self, labels: set[str]) -> None:
+        """Every reference value names a variable of X."""
         for label in self._reference:
             if label not in labels:
                 raise RobotDefinitionError(
@@ -334,13 +330,6 @@ class MechanismBuilder:
                     f"variables are link.component, e.g. {', '.join(sorted(labels)[:6])}, ...",
                     key=f"reference.{label}",
                 )
-        if not any(
-            isinstance(link, SerialLink) and link.joint.active for link in self._links
-        ):
-            raise RobotDefinitionError(
-                "no joint is actuated: mark at least one joint `active = true`", key="links"
-            )
-        return mech
 
     # -- helpers -----------------------------------------------------------------------
     def _constraint(self, kind, first, second, a, b, placement, name) -> MechanismBuilder:
@@ -379,6 +368,45 @@ class MechanismBuilder:
                 f"U (universal), S (spherical)",
                 key=key,
             ) from None
+
+    @staticmethod
+    def _active_components(active: bool | Iterable[str], kind: JointKind, key: str) -> tuple[str, ...]:
+        """The actuated components: all (True), none (False) or the listed ones, checked."""
+        comps = kind.components
+        if active is True:
+            return comps
+        if active is False or active is None:
+            return ()
+        act = tuple(active)
+        for c in act:
+            if c not in comps:
+                raise RobotDefinitionError(
+                    f"active component {c!r} is not a variable of a {kind.value} joint; "
+                    f"accepted: {', '.join(comps)} or true",
+                    key=key,
+                )
+        return act
+
+    @classmethod
+    def _joint_limits(cls, lower, upper, cone: float | None, kind: JointKind, key: str) -> JointLimits:
+        """Bounds (one per component, lower <= upper) and the cone angle (U and S joints, in (0, pi])."""
+        comps = kind.components
+        lo = cls._bounds(lower, len(comps), f"{key}.lower", kind)
+        hi = cls._bounds(upper, len(comps), f"{key}.upper", kind)
+        for i, (a, b) in enumerate(zip(lo, hi, strict=True)):
+            if a is not None and b is not None and a > b:
+                raise RobotDefinitionError(
+                    f"lower bound {a} of {comps[i]} exceeds upper bound {b}", key=f"{key}.limits"
+                )
+        if cone is not None:
+            _finite(cone, f"{key}.cone", "cone angle")
+            if kind not in (JointKind.U, JointKind.S) or not 0 < cone <= math.pi:
+                raise RobotDefinitionError(
+                    f"a cone angle applies to U and S joints and lies in (0, 180] deg; "
+                    f"got {math.degrees(cone):g} deg on a {kind.value} joint",
+                    key=f"{key}.cone",
+                )
+        return JointLimits(lo, hi, cone)
 
     @staticmethod
     def _bounds(values, n: int, key: str, kind: JointKind) -> tuple[float | None, ...]:

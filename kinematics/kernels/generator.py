@@ -29,8 +29,6 @@ GENERATOR_VERSION = "2"
 """Bumped whenever the generated code changes shape."""
 
 
-
-
 class _Printer(PythonCodePrinter):
     """Python printer with exact floats (repr round-trips every double)."""
 

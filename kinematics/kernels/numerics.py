@@ -329,88 +329,78 @@ def block_newton_step(J, f, RS, CS, rows, nr, cols, nc, nb, dx, W, G, v):
         n = nc[b]
         if n == 0 or m == 0:
             continue
-        if m == n and _exact_block_step(J, f, RS, CS, rows, cols, b, n, dx, W, v):
-            continue
-        _scaled_block(J, RS, CS, rows, cols, b, m, n, W)
-        lam_rel = 1e-6 if m == n else 1e-12
-        if m < n:
-            _minimum_norm_step(f, RS, CS, rows, cols, b, m, n, lam_rel, dx, W, G, v)
-        else:
-            _least_squares_step(f, RS, CS, rows, cols, b, m, n, lam_rel, dx, W, G, v)
+        ok = False
+        if m == n:
+            for i in range(m):
+                r = rows[b, i]
+                for j in range(n):
+                    c = cols[b, j]
+                    W[i, j] = J[r, c] * RS[r] * CS[c]
+                v[i] = -f[r] * RS[r]
+            ok = solve_small(W, v, n)
+            if ok:
+                for j in range(n):
+                    c = cols[b, j]
+                    dx[c] = v[j] * CS[c]
+        if not ok:
+            _damped_block_step(J, f, RS, CS, rows, cols, b, m, n, dx, W, G, v)
 
 
 @njit(cache=True)
-def _scaled_block(J, RS, CS, rows, cols, b, m, n, W):
-    """W[:m, :n] <- block b of the scaled Jacobian D_r J D_c (its rows and unknown columns)."""
+def _damped_block_step(J, f, RS, CS, rows, cols, b, m, n, dx, W, G, v):
+    """Damped Gauss-Newton step of block b: minimum-norm when under-determined, else least squares.
+
+    For blocks that are not square, or square and singular (then damped more strongly).
+    """
     for i in range(m):
         r = rows[b, i]
         for j in range(n):
             c = cols[b, j]
             W[i, j] = J[r, c] * RS[r] * CS[c]
-
-
-@njit(cache=True)
-def _exact_block_step(J, f, RS, CS, rows, cols, b, n, dx, W, v):
-    """Exact Newton step of the square block b into dx; False (dx untouched) when it is singular."""
-    _scaled_block(J, RS, CS, rows, cols, b, n, n, W)
-    for i in range(n):
-        r = rows[b, i]
-        v[i] = -f[r] * RS[r]
-    if not solve_small(W, v, n):
-        return False
-    for j in range(n):
-        c = cols[b, j]
-        dx[c] = v[j] * CS[c]
-    return True
-
-
-@njit(cache=True)
-def _minimum_norm_step(f, RS, CS, rows, cols, b, m, n, lam_rel, dx, W, G, v):
-    """Under-determined block b (W[:m, :n] = Js): (Js Js^T + lam I) z = -fs, dx = Js^T z."""
-    tr = 0.0
-    for i in range(m):
-        for k in range(m):
-            a = 0.0
-            for j in range(n):
-                a += W[i, j] * W[k, j]
-            G[i, k] = a
-        tr += G[i, i]
-    lam = lam_rel * tr / m + 1e-300
-    for i in range(m):
-        G[i, i] += lam
-        v[i] = -f[rows[b, i]] * RS[rows[b, i]]
-    if solve_small(G, v, m):
-        for j in range(n):
-            a = 0.0
-            for i in range(m):
-                a += W[i, j] * v[i]
-            c = cols[b, j]
-            dx[c] = a * CS[c]
-
-
-@njit(cache=True)
-def _least_squares_step(f, RS, CS, rows, cols, b, m, n, lam_rel, dx, W, G, v):
-    """Over-determined (or singular square) block b (W[:m, :n] = Js): (Js^T Js + lam I) y = -Js^T fs."""
-    tr = 0.0
-    for j in range(n):
-        for k in range(n):
-            a = 0.0
-            for i in range(m):
-                a += W[i, j] * W[i, k]
-            G[j, k] = a
-        tr += G[j, j]
-    lam = lam_rel * tr / n + 1e-300
-    for j in range(n):
-        G[j, j] += lam
-        a = 0.0
+    lam_rel = 1e-6 if m == n else 1e-12
+    if m < n:
+        # (Js Js^T + lam I) z = -fs, dx = Js^T z
+        tr = 0.0
         for i in range(m):
-            r = rows[b, i]
-            a -= W[i, j] * f[r] * RS[r]
-        v[j] = a
-    if solve_small(G, v, n):
+            for k in range(m):
+                a = 0.0
+                for j in range(n):
+                    a += W[i, j] * W[k, j]
+                G[i, k] = a
+            tr += G[i, i]
+        lam = lam_rel * tr / m + 1e-300
+        for i in range(m):
+            G[i, i] += lam
+            v[i] = -f[rows[b, i]] * RS[rows[b, i]]
+        if solve_small(G, v, m):
+            for j in range(n):
+                a = 0.0
+                for i in range(m):
+                    a += W[i, j] * v[i]
+                c = cols[b, j]
+                dx[c] = a * CS[c]
+    else:
+        # (Js^T Js + lam I) y = -Js^T fs
+        tr = 0.0
         for j in range(n):
-            c = cols[b, j]
-            dx[c] = v[j] * CS[c]
+            for k in range(n):
+                a = 0.0
+                for i in range(m):
+                    a += W[i, j] * W[i, k]
+                G[j, k] = a
+            tr += G[j, j]
+        lam = lam_rel * tr / n + 1e-300
+        for j in range(n):
+            G[j, j] += lam
+            a = 0.0
+            for i in range(m):
+                r = rows[b, i]
+                a -= W[i, j] * f[r] * RS[r]
+            v[j] = a
+        if solve_small(G, v, n):
+            for j in range(n):
+                c = cols[b, j]
+                dx[c] = v[j] * CS[c]
 
 
 @njit(cache=True)
@@ -498,48 +488,21 @@ def oriented_elimination(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_N
     Outputs ``O`` (n_eq, k), ``A`` (k, n_op), ``B`` (k, n_a), k = n_eq - rank N - n_red.
     Scratch: ``Wm`` (>= 6, MM, MM), ``vm`` (>= 2, MV), ``im`` (>= 2, MV) with
     MM >= max(n_eq, n_a + n_op, block sizes) and MV >= n_eq + n_p.
+
+    The common path (leg blocks in closed form, no redundant equations) stays in this
+    function; the other blocks and the redundant removal are steps of their own. Cutting
+    the common path into calls was measured to cost 8-14 % of the batched measures.
     """
     n_eq = J.shape[0]
     k0 = n_eq - RANK_N
-    k = k0 - N_RED
     O0 = Wm[0]
     svals = vm[1]
-    col_block = im[1]
-    n_sv = _leg_null_spaces(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, k0, O0,
-                            svals, col_block, Wm[1], Wm[2], Wm[3], vm[0], im[0])
-    if FLIP < 0 and k0 > 0:
-        # one global sign so that det([N_piv | O]) > 0 in X's own row and column order
-        for i in range(n_eq):
-            O0[i, k0 - 1] = -O0[i, k0 - 1]
-    if RANK_N == 0:
-        sigma_n = math.inf
-    else:
-        sigma_n = _kth_largest(svals, n_sv, RANK_N)
-    if N_RED > 0 and k0 > 0:
-        _remove_redundant(J, RS, CS, ACT, OPS, O0, k0, k, O_REF, O, Wm[4], Wm[5], Wm[1], vm[0], im[0])
-        _dense_products(J, RS, CS, ACT, OPS, O, k, A, B)
-    else:
-        # O = O0 is block diagonal: A and B rows only sum over their block's rows
-        for i in range(n_eq):
-            for t in range(k):
-                O[i, t] = O0[i, t]
-        _block_products(J, RS, CS, ACT, OPS, NB_ROWS, NB_NR, O0, col_block, k, A, B)
-    return sigma_n
-
-
-@njit(cache=True)
-def _leg_null_spaces(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, k0, O0, svals,
-                     col_block, W, V, Mo, s, order):
-    """O0[:, :k0] <- the oriented null vectors of every block of N, block after block.
-
-    Also writes the blocks' singular values at ``svals[:n_sv]`` and the block of each
-    column of O0 at ``col_block``; returns n_sv. W, V, Mo, s, order are scratch.
-    """
-    for i in range(J.shape[0]):
+    for i in range(n_eq):
         for t in range(k0):
             O0[i, t] = 0.0
     n_sv = 0
     col = 0
+    col_block = im[1]
     for b in range(NB_NR.shape[0]):
         m = NB_NR[b]
         n = NB_NC[b]
@@ -550,12 +513,47 @@ def _leg_null_spaces(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB
             n_sv += min(m, n)
         elif n > 0:
             n_sv = _jacobi_null_block(J, RS, CS, PAS, NB_ROWS, NB_COLS, NB_PIV, b, m, n, r, O0, col, svals,
-                                      n_sv, W, V, Mo, s, order)
+                                      n_sv, Wm[1], Wm[2], Wm[3], vm[0], im[0])
         else:
             for t in range(m):
                 O0[NB_ROWS[b, t], col + t] = 1.0
         col += m - r
-    return n_sv
+    if FLIP < 0 and k0 > 0:
+        # one global sign so that det([N_piv | O]) > 0 in X's own row and column order
+        for i in range(n_eq):
+            O0[i, k0 - 1] = -O0[i, k0 - 1]
+    if RANK_N == 0:
+        sigma_n = math.inf
+    else:
+        sigma_n = _kth_largest(svals, n_sv, RANK_N)
+    n_a = ACT.shape[0]
+    n_op = OPS.shape[0]
+    k = k0 - N_RED
+    if N_RED > 0 and k0 > 0:
+        _remove_redundant(J, RS, CS, ACT, OPS, O0, k0, k, O_REF, O, Wm[4], Wm[5], Wm[1], vm[0], im[0])
+        _dense_products(J, RS, CS, ACT, OPS, O, k, A, B)
+        return sigma_n
+    # O = O0 is block diagonal: A and B rows only sum over their block's rows
+    for i in range(n_eq):
+        for t in range(k):
+            O[i, t] = O0[i, t]
+    for t in range(k):
+        b = col_block[t]
+        for j in range(n_op):
+            c = OPS[j]
+            a = 0.0
+            for u in range(NB_NR[b]):
+                i = NB_ROWS[b, u]
+                a += O0[i, t] * J[i, c] * RS[i]
+            A[t, j] = a * CS[c]
+        for j in range(n_a):
+            c = ACT[j]
+            a = 0.0
+            for u in range(NB_NR[b]):
+                i = NB_ROWS[b, u]
+                a += O0[i, t] * J[i, c] * RS[i]
+            B[t, j] = a * CS[c]
+    return sigma_n
 
 
 @njit(cache=True)
@@ -576,23 +574,18 @@ def _jacobi_null_block(J, RS, CS, PAS, NB_ROWS, NB_COLS, NB_PIV, b, m, n, r, O0,
         for i in range(m):
             O0[NB_ROWS[b, i], col + t] = V[i, order[r + t]]
     if m - r > 0:
-        _orient_null_block(J, RS, CS, PAS, NB_ROWS, NB_COLS, NB_PIV, b, m, r, O0, col, V, Mo, order)
-    return n_sv
-
-
-@njit(cache=True)
-def _orient_null_block(J, RS, CS, PAS, NB_ROWS, NB_COLS, NB_PIV, b, m, r, O0, col, V, Mo, order):
-    """Turn the last null vector of block b over unless det([N_b[:, piv] | O_b]) > 0."""
-    for i in range(m):
-        rr = NB_ROWS[b, i]
-        for t in range(r):
-            c = PAS[NB_COLS[b, NB_PIV[b, t]]]
-            Mo[i, t] = J[rr, c] * RS[rr] * CS[c]
-        for t in range(m - r):
-            Mo[i, r + t] = V[i, order[r + t]]
-    if _det_sign_small(Mo, m) < 0:
+        # orient: det([N_b[:, piv] | O_b]) > 0
         for i in range(m):
-            O0[NB_ROWS[b, i], col + m - r - 1] *= -1.0
+            rr = NB_ROWS[b, i]
+            for t in range(r):
+                c = PAS[NB_COLS[b, NB_PIV[b, t]]]
+                Mo[i, t] = J[rr, c] * RS[rr] * CS[c]
+            for t in range(m - r):
+                Mo[i, r + t] = V[i, order[r + t]]
+        if _det_sign_small(Mo, m) < 0:
+            for i in range(m):
+                O0[NB_ROWS[b, i], col + m - r - 1] *= -1.0
+    return n_sv
 
 
 @njit(cache=True)
@@ -630,27 +623,6 @@ def _remove_redundant(J, RS, CS, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, ord
         if _det_sign(D, k) < 0:
             for i in range(n_eq):
                 O[i, k - 1] *= -1.0
-
-
-@njit(cache=True)
-def _block_products(J, RS, CS, ACT, OPS, NB_ROWS, NB_NR, O0, col_block, k, A, B):
-    """A = O0^T K and B = O0^T M (scaled) for a block-diagonal O0: each column sums over its block's rows."""
-    for t in range(k):
-        b = col_block[t]
-        for j in range(OPS.shape[0]):
-            c = OPS[j]
-            a = 0.0
-            for u in range(NB_NR[b]):
-                i = NB_ROWS[b, u]
-                a += O0[i, t] * J[i, c] * RS[i]
-            A[t, j] = a * CS[c]
-        for j in range(ACT.shape[0]):
-            c = ACT[j]
-            a = 0.0
-            for u in range(NB_NR[b]):
-                i = NB_ROWS[b, u]
-                a += O0[i, t] * J[i, c] * RS[i]
-            B[t, j] = a * CS[c]
 
 
 @njit(cache=True)

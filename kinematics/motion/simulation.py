@@ -179,6 +179,66 @@ class _State:
     status: int
 
 
+@dataclass(frozen=True)
+class _Drive:
+    """One simulated motion's driven coordinates, solver and checks: how a state at s is found."""
+
+    robot: object
+    k: object
+    """The robot's kernels."""
+    drive: str
+    """"platform" or "actuators"."""
+    driven: np.ndarray
+    """Indices in X of the driven coordinates."""
+    path: _Path
+    params: np.ndarray
+    """``params`` of the kernels' solves."""
+    thresholds: dict[str, float]
+
+    def solve(self, s: float, guess: np.ndarray) -> _State:
+        """The closure solved at path parameter s from ``guess`` (n_x,), with every check."""
+        kernel = self.k.ik if self.drive == "platform" else self.k.fk
+        x, info = self.k.new_outputs()
+        st = int(kernel(np.ascontiguousarray(self.path(s)), guess, self.params, x, info))
+        return _State(s, x, info, st)
+
+    def predict(self, state: _State, s1: float) -> np.ndarray:
+        """The configuration at s1 predicted by the velocity model at ``state`` (``state.x`` where it fails)."""
+        ds = s1 - state.s
+        rate = self.path.derivative(state.s + ds / 2, abs(ds))
+        velocity = inverse_velocity if self.drive == "platform" else forward_velocity
+        try:
+            v = velocity(self.robot, state.x, rate)
+        except (np.linalg.LinAlgError, KinematicsError):
+            return state.x.copy()
+        if not v.exact or not np.all(np.isfinite(v.x_dot)):
+            return state.x.copy()
+        return state.x + v.x_dot * ds
+
+    def problem(self, state: _State, ref_sig: np.ndarray) -> str | None:
+        """What is wrong at ``state`` relative to the start's working mode, or None."""
+        return _problem(state, ref_sig, self.thresholds, self.k)
+
+
+class _Trace:
+    """The returned samples and the history of accepted steps of one motion."""
+
+    def __init__(self, start: _State) -> None:
+        self.s, self.x, self.info = [0.0], [start.x.copy()], [start.info.copy()]
+        self.history_s, self.history_sigma = [0.0], [_sigmas(start.info)]
+
+    def step(self, state: _State) -> None:
+        """Record an accepted step (or the last safe state) in the history."""
+        self.history_s.append(state.s)
+        self.history_sigma.append(_sigmas(state.info))
+
+    def sample(self, state: _State) -> None:
+        """Record a returned state."""
+        self.s.append(state.s)
+        self.x.append(state.x.copy())
+        self.info.append(state.info.copy())
+
+
 def simulate_motion(
     robot,
     path,
@@ -223,66 +283,57 @@ def simulate_motion(
     th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
     params = k.params(tol=tol, thresholds=th, check_limits=check_limits)
     driven = k.operational if drive == "platform" else k.active
-    kernel = k.ik if drive == "platform" else k.fk
-    scale = k.col_scale[driven]
     x0 = k.x_ref.copy() if start is None else np.asarray(start, dtype=float).reshape(-1).copy()
     if x0.shape != (k.n_x,):
         raise KinematicsError(f"start must have {k.n_x} values, got {x0.size}")
-    p = _Path(x0[driven], path, duration, scale)
+    run = _Drive(robot, k, drive, driven, _Path(x0[driven], path, duration, k.col_scale[driven]), params, th)
+    cur = _start_state(run, x0, tol, check_limits)
+    ref_sig = _signature(cur.info, k)
+    trace = _Trace(cur)
+    start_problem = run.problem(cur, ref_sig)
+    if start_problem is not None:
+        stop = _stop_report(run, start_problem, cur, cur, at_start=True)
+        return _motion(run, trace, stop, 0, 0)
+    stop, steps, rejected = _follow(run, trace, cur, ref_sig, samples, max_step, locate_tol)
+    return _motion(run, trace, stop, steps, rejected)
 
-    def solve(s: float, guess: np.ndarray) -> _State:
+
+def _start_state(run: _Drive, x0: np.ndarray, tol: float, check_limits: bool) -> _State:
+    """The checked start: ``x0`` itself when it is at the path's first point, else solved there from it."""
+    k = run.k
+    first = run.path.first
+    scale = k.col_scale[run.driven]
+    if np.allclose(first, x0[run.driven], rtol=0, atol=1e-12 * float(np.max(scale))):
         x, info = k.new_outputs()
-        st = int(kernel(np.ascontiguousarray(p(s)), guess, params, x, info))
-        return _State(s, x, info, st)
-
-    def predict(state: _State, s1: float) -> np.ndarray:
-        ds = s1 - state.s
-        rate = p.derivative(state.s + ds / 2, abs(ds))
-        try:
-            v = (inverse_velocity if drive == "platform" else forward_velocity)(robot, state.x, rate)
-        except (np.linalg.LinAlgError, KinematicsError):
-            return state.x.copy()
-        if not v.exact or not np.all(np.isfinite(v.x_dot)):
-            return state.x.copy()
-        return state.x + v.x_dot * ds
-
-    # -- the start ---------------------------------------------------------------------
-    first = p.first
-    if np.allclose(first, x0[driven], rtol=0, atol=1e-12 * float(np.max(scale))):
-        x, info = k.new_outputs()
-        status = int(k.measure(x0, params, info))
+        status = int(k.measure(x0, run.params, info))
         cur = _State(0.0, x, info, status)
         cur.x[:] = x0
-    else:
-        sol = (inverse_kinematics if drive == "platform" else forward_kinematics)(
-            robot, first, x0, tol=tol, thresholds=th, check_limits=check_limits
-        )
-        _, info = k.new_outputs()
-        status = int(k.measure(sol.x, params, info))
-        cur = _State(0.0, sol.x.copy(), info, status)
-    ref_sig = _signature(cur.info, k)
-    out_s, out_x, hist_s, hist_sig = [0.0], [cur.x.copy()], [0.0], [_sigmas(cur.info)]
-    out_info = [cur.info.copy()]
-    start_problem = _problem(cur, ref_sig, th, k)
-    if start_problem is not None:
-        stop = _stop_report(robot, k, p, start_problem, cur, cur, th, at_start=True)
-        return _motion(robot, drive, p, out_s, out_x, out_info, hist_s, hist_sig, stop, 0, 0, k)
+        return cur
+    solver = inverse_kinematics if run.drive == "platform" else forward_kinematics
+    sol = solver(run.robot, first, x0, tol=tol, thresholds=run.thresholds, check_limits=check_limits)
+    _, info = k.new_outputs()
+    status = int(k.measure(sol.x, run.params, info))
+    return _State(0.0, sol.x.copy(), info, status)
 
+
+def _follow(run: _Drive, trace: _Trace, cur: _State, ref_sig: np.ndarray, samples: int, max_step: float,
+            locate_tol: float) -> tuple[MotionStop, int, int]:
+    """Step from ``cur`` along the path, adapting the step, until its end or an event; (stop, steps, rejected)."""
+    p, k = run.path, run.k
     sample_s = np.linspace(0.0, 1.0, samples + 1)[1:]
     targets = np.unique(np.concatenate([sample_s, p.breakpoints[1:]]))
-    ds_max = _initial_step(p, scale, max_step)
+    ds_max = _initial_step(p, k.col_scale[run.driven], max_step)
     ds = ds_max
     resolve = 64 * locate_tol  # below this step an event is located by bisection
     steps = rejected = 0
     ti = 0
-    stop = None
     while ti < len(targets):
         s_goal = targets[ti]
         h = min(ds, s_goal - cur.s)
         s1 = cur.s + h
-        guess = predict(cur, s1)
-        nxt = solve(s1, guess)
-        problem = _problem(nxt, ref_sig, th, k)
+        guess = run.predict(cur, s1)
+        nxt = run.solve(s1, guess)
+        problem = run.problem(nxt, ref_sig)
         jump = _jump(nxt, guess, k)
         drop = _sigma_drop(cur.info, nxt.info)
         rough = jump >= 0.1 or drop <= 0.3
@@ -293,31 +344,28 @@ def simulate_motion(
         if problem is None and jump >= 0.1:
             problem = "jump"
         if problem is not None:
-            safe, bad = _locate(solve, predict, cur, nxt, ref_sig, th, k, locate_tol)
-            hist_s.append(safe.s)
-            hist_sig.append(_sigmas(safe.info))
-            if safe.s > out_s[-1]:
-                out_s.append(safe.s)
-                out_x.append(safe.x.copy())
-                out_info.append(safe.info.copy())
-            located = _problem(bad, ref_sig, th, k)
-            stop = _stop_report(robot, k, p, located or problem, safe, bad, th)
-            break
+            return _stop_at_event(run, trace, cur, nxt, problem, ref_sig, locate_tol), steps, rejected
         cur = nxt
         steps += 1
-        hist_s.append(cur.s)
-        hist_sig.append(_sigmas(cur.info))
+        trace.step(cur)
         if cur.s >= s_goal - 1e-15:
             if s_goal in sample_s:
-                out_s.append(cur.s)
-                out_x.append(cur.x.copy())
-                out_info.append(cur.info.copy())
+                trace.sample(cur)
             ti += 1
         if jump < 0.02 and drop > 0.7 and int(nxt.info[kn.I_ITERATIONS]) <= 3:
             ds = min(ds * 1.5, ds_max)
-    if stop is None:
-        stop = MotionStop("completed", "completed the whole path", 1.0, p.duration)
-    return _motion(robot, drive, p, out_s, out_x, out_info, hist_s, hist_sig, stop, steps, rejected, k)
+    return MotionStop("completed", "completed the whole path", 1.0, p.duration), steps, rejected
+
+
+def _stop_at_event(run: _Drive, trace: _Trace, cur: _State, nxt: _State, problem: str, ref_sig: np.ndarray,
+                   locate_tol: float) -> MotionStop:
+    """Locate the event between ``cur`` (safe) and ``nxt`` (not), keep the last safe state and report."""
+    safe, bad = _locate(run, cur, nxt, ref_sig, locate_tol)
+    trace.step(safe)
+    if safe.s > trace.s[-1]:
+        trace.sample(safe)
+    located = run.problem(bad, ref_sig)
+    return _stop_report(run, located or problem, safe, bad)
 
 
 def _initial_step(p: _Path, scale: np.ndarray, max_step: float) -> float:
@@ -368,89 +416,137 @@ def _sigma_drop(a: np.ndarray, b: np.ndarray) -> float:
     return r
 
 
-def _locate(solve, predict, safe: _State, bad: _State, ref_sig, th, k, tol: float) -> tuple[_State, _State]:
+def _locate(run: _Drive, safe: _State, bad: _State, ref_sig: np.ndarray, tol: float) -> tuple[_State, _State]:
     """Bisection on s between a safe and an unsafe state; returns (last safe, first unsafe)."""
     for _ in range(60):
         if bad.s - safe.s <= tol:
             break
         sm = 0.5 * (safe.s + bad.s)
-        mid = solve(sm, predict(safe, sm))
-        if _problem(mid, ref_sig, th, k) is None and _jump(mid, predict(safe, sm), k) < 0.1:
+        mid = run.solve(sm, run.predict(safe, sm))
+        if run.problem(mid, ref_sig) is None and _jump(mid, run.predict(safe, sm), run.k) < 0.1:
             safe = mid
         else:
             bad = mid
     return safe, bad
 
 
-def _stop_report(robot, k, p: _Path, problem: str, safe: _State, bad: _State, th,
-                 at_start: bool = False) -> MotionStop:
-    names = ("N", "A", "B")
-    sg = dict(zip(names, (float(v) for v in _sigmas(bad.info)), strict=True))
-    where = f"s = {safe.s:.6g} (t = {safe.s * p.duration:.6g})"
+@dataclass(frozen=True)
+class _Event:
+    """What a stop report is written from: the last safe state, the first unsafe one, and their words."""
+
+    run: _Drive
+    safe: _State
+    bad: _State
+    sigma: dict[str, float]
+    """Measures at ``bad``."""
+    where: str
+    """"s = ... (t = ...)" of the safe state."""
+    pose: str
+    """X_op and q_a of the safe state."""
+    common: dict
+    """The MotionStop fields every report shares."""
+
+
+def _stop_report(run: _Drive, problem: str, safe: _State, bad: _State, at_start: bool = False) -> MotionStop:
+    """The :class:`MotionStop` for ``problem`` found between ``safe`` and ``bad``."""
+    k, p = run.k, run.path
+    sg = dict(zip(("N", "A", "B"), (float(v) for v in _sigmas(bad.info)), strict=True))
     x_op = ", ".join(f"{v:.6g}" for v in safe.x[k.operational])
     q_a = ", ".join(f"{v:.6g}" for v in safe.x[k.active])
-    pose = f"X_op = ({x_op}), q_a = ({q_a})"
-    common = {"s": safe.s, "t": safe.s * p.duration, "event_s": None if at_start else bad.s, "sigma": sg}
+    event = _Event(
+        run, safe, bad, sg, f"s = {safe.s:.6g} (t = {safe.s * p.duration:.6g})",
+        f"X_op = ({x_op}), q_a = ({q_a})",
+        {"s": safe.s, "t": safe.s * p.duration, "event_s": None if at_start else bad.s, "sigma": sg},
+    )
     if at_start:
-        what = {"unreachable": "the start cannot be assembled", "sign": "the start is not in a regular working mode",
-                "threshold": "the start is singular", "joint_limit": "the start violates a joint limit"}[problem]
-        sol_msg = f"{what} ({pose})"
-        if problem == "threshold":
-            m = min(names, key=lambda n: sg[n] / th[n])
-            return MotionStop("singularity", f"{sol_msg}: sigma_{m} = {sg[m]:.3g} < {th[m]:g}: {KINDS[m]}",
-                              matrix=m, kind=KINDS[m], detection="threshold", **common)
-        if problem == "joint_limit":
-            lim = _limit(robot, bad)
-            return MotionStop("joint_limit", f"{sol_msg}: {lim}", limit=lim, **common)
-        return MotionStop("unreachable" if problem == "unreachable" else "working_mode", sol_msg, **common)
+        return _start_stop(event, problem)
     if problem == "jump":
-        d = float(np.max(np.abs(bad.x - safe.x) / k.col_scale))
-        return MotionStop(
-            "working_mode",
-            f"stopped at {where}: the joint solution jumps (by {d:.3g} in scaled units) between "
-            f"s = {safe.s:.6g} and s = {bad.s:.6g}: a fold of the closure equations (a singular "
-            f"point) or a branch change. Last state: {pose}",
-            kind="discontinuous joint solution", **common,
-        )
+        return _jump_stop(event)
     if problem == "unreachable":
         return MotionStop(
             "unreachable",
-            f"stopped at {where}: the closure equations cannot be solved just beyond "
-            f"(s = {bad.s:.6g}); the path leaves the workspace there. Last state: {pose}",
-            **common,
+            f"stopped at {event.where}: the closure equations cannot be solved just beyond "
+            f"(s = {bad.s:.6g}); the path leaves the workspace there. Last state: {event.pose}",
+            **event.common,
         )
     if problem == "threshold":
-        m = min(names, key=lambda n: sg[n] / th[n])
-        kind = KINDS[m]
-        if m == "N":
-            rep = representation_singularities(robot.model, bad.x, tol=max(100 * th["N"], 1e-3))
-            if rep:
-                links = ", ".join(f"{r.link} (cos ry = {r.cos_ry:.2g})" for r in rep)
-                kind = (f"representation singularity (Euler gimbal lock of {links}), not a "
-                        f"mechanism singularity")
-        return MotionStop(
-            "singularity",
-            f"stopped before a singularity at {where}: sigma_{m} falls below {th[m]:g} at "
-            f"s = {bad.s:.6g} (sigma_{m} = {sg[m]:.3g}); matrix {m}: {kind}. Last state: {pose}",
-            matrix=m, kind=kind, detection="threshold", **common,
-        )
+        return _threshold_stop(event)
     if problem == "joint_limit":
-        lim = _limit(robot, bad)
-        return MotionStop("joint_limit", f"stopped at {where} before a joint limit: {lim}. Last state: {pose}",
-                          limit=lim, **common)
-    # a determinant changed sign between two steps
-    s_sig, b_sig = _signature(safe.info, k), _signature(bad.info, k)
+        lim = _limit(run.robot, bad)
+        return MotionStop("joint_limit", f"stopped at {event.where} before a joint limit: {lim}. "
+                          f"Last state: {event.pose}", limit=lim, **event.common)
+    return _sign_change_stop(event)
+
+
+def _weakest(event: _Event, names: tuple[str, ...] = ("N", "A", "B")) -> str:
+    """The matrix among ``names`` whose measure is the smallest relative to its threshold."""
+    th = event.run.thresholds
+    return min(names, key=lambda n: event.sigma[n] / th[n])
+
+
+def _start_stop(event: _Event, problem: str) -> MotionStop:
+    """Why the motion cannot even start."""
+    what = {"unreachable": "the start cannot be assembled", "sign": "the start is not in a regular working mode",
+            "threshold": "the start is singular", "joint_limit": "the start violates a joint limit"}[problem]
+    sol_msg = f"{what} ({event.pose})"
+    sg, th = event.sigma, event.run.thresholds
+    if problem == "threshold":
+        m = _weakest(event)
+        return MotionStop("singularity", f"{sol_msg}: sigma_{m} = {sg[m]:.3g} < {th[m]:g}: {KINDS[m]}",
+                          matrix=m, kind=KINDS[m], detection="threshold", **event.common)
+    if problem == "joint_limit":
+        lim = _limit(event.run.robot, event.bad)
+        return MotionStop("joint_limit", f"{sol_msg}: {lim}", limit=lim, **event.common)
+    return MotionStop("unreachable" if problem == "unreachable" else "working_mode", sol_msg, **event.common)
+
+
+def _jump_stop(event: _Event) -> MotionStop:
+    """The joint solution jumps between two close states: a fold or a branch change."""
+    safe, bad = event.safe, event.bad
+    d = float(np.max(np.abs(bad.x - safe.x) / event.run.k.col_scale))
+    return MotionStop(
+        "working_mode",
+        f"stopped at {event.where}: the joint solution jumps (by {d:.3g} in scaled units) between "
+        f"s = {safe.s:.6g} and s = {bad.s:.6g}: a fold of the closure equations (a singular "
+        f"point) or a branch change. Last state: {event.pose}",
+        kind="discontinuous joint solution", **event.common,
+    )
+
+
+def _threshold_stop(event: _Event) -> MotionStop:
+    """A measure falls below its threshold (a gimbal lock of N is named as such)."""
+    sg, th, bad = event.sigma, event.run.thresholds, event.bad
+    m = _weakest(event)
+    kind = KINDS[m]
+    if m == "N":
+        rep = representation_singularities(event.run.robot.model, bad.x, tol=max(100 * th["N"], 1e-3))
+        if rep:
+            links = ", ".join(f"{r.link} (cos ry = {r.cos_ry:.2g})" for r in rep)
+            kind = (f"representation singularity (Euler gimbal lock of {links}), not a "
+                    f"mechanism singularity")
+    return MotionStop(
+        "singularity",
+        f"stopped before a singularity at {event.where}: sigma_{m} falls below {th[m]:g} at "
+        f"s = {bad.s:.6g} (sigma_{m} = {sg[m]:.3g}); matrix {m}: {kind}. Last state: {event.pose}",
+        matrix=m, kind=kind, detection="threshold", **event.common,
+    )
+
+
+def _sign_change_stop(event: _Event) -> MotionStop:
+    """A determinant of the signature changed sign between two steps."""
+    k, sg, th, bad = event.run.k, event.sigma, event.run.thresholds, event.bad
+    s_sig, b_sig = _signature(event.safe.info, k), _signature(bad.info, k)
     e = int(np.argmax(s_sig != b_sig)) if np.any(s_sig != b_sig) else -1
     if e == 0 or e == 1:
         m = "A" if e == 0 else "B"
         return MotionStop(
             "singularity",
-            f"stopped before a singularity at {where}: det {m} changes sign at s = {bad.s:.6g} "
-            f"(sigma_{m} there {sg[m]:.3g}); matrix {m}: {KINDS[m]}. Last state: {pose}",
-            matrix=m, kind=KINDS[m], detection="sign change", **common,
+            f"stopped before a singularity at {event.where}: det {m} changes sign at s = {bad.s:.6g} "
+            f"(sigma_{m} there {sg[m]:.3g}); matrix {m}: {KINDS[m]}. Last state: {event.pose}",
+            matrix=m, kind=KINDS[m], detection="sign change", **event.common,
         )
     label = k.signature_labels[e] if e >= 0 else "the signature"
-    m = min(("N", "B"), key=lambda n: sg[n] / th[n])
+    m = _weakest(event, ("N", "B"))
     if sg[m] < 10 * th[m]:
         kind = KINDS[m]
         text = f"through a singularity of {m} ({kind})"
@@ -459,9 +555,9 @@ def _stop_report(robot, k, p: _Path, problem: str, safe: _State, bad: _State, th
         text = kind
     return MotionStop(
         "working_mode",
-        f"stopped at {where} before the working mode changes: {label} changes sign at "
-        f"s = {bad.s:.6g}, {text}. Last state: {pose}",
-        matrix=m, kind=kind, detection="sign change", **common,
+        f"stopped at {event.where} before the working mode changes: {label} changes sign at "
+        f"s = {bad.s:.6g}, {text}. Last state: {event.pose}",
+        matrix=m, kind=kind, detection="sign change", **event.common,
     )
 
 
@@ -470,14 +566,15 @@ def _limit(robot, state: _State) -> str:
     return robot.kernels.limit_text(state.x, code) if code >= 0 else "a joint limit"
 
 
-def _motion(robot, drive, p: _Path, out_s, out_x, out_info, hist_s, hist_sig, stop, steps, rejected, k) -> Motion:
-    s = np.array(out_s)
+def _motion(run: _Drive, trace: _Trace, stop: MotionStop, steps: int, rejected: int) -> Motion:
+    k = run.k
+    s = np.array(trace.s)
     return Motion(
-        robot=robot.name, drive=drive, s=s, t=s * p.duration, x=np.array(out_x),
-        sigma=np.array([_sigmas(i) for i in out_info]),
-        signature=np.array([_signature(i, k) for i in out_info]),
-        history_s=np.array(hist_s), history_sigma=np.array(hist_sig), stop=stop, steps=steps,
-        rejected=rejected,
+        robot=run.robot.name, drive=run.drive, s=s, t=s * run.path.duration, x=np.array(trace.x),
+        sigma=np.array([_sigmas(i) for i in trace.info]),
+        signature=np.array([_signature(i, k) for i in trace.info]),
+        history_s=np.array(trace.history_s), history_sigma=np.array(trace.history_sigma), stop=stop,
+        steps=steps, rejected=rejected,
         indices={"active": k.active, "passive": k.passive, "operational": k.operational},
     )
 
