@@ -1,4 +1,15 @@
-"""Symbolic and numeric kinematics of parallel (closed-chain) robots."""
+"""Symbolic and numeric kinematics of parallel (closed-chain) robots.
+
+The package is laid out as the data flows, each stage importing only the foundation
+(``exceptions``, ``rotations``) and the stages before it: ``description`` (links,
+joints, constraints; robot files and the library) -> ``model`` (X, F(X), E_k) ->
+``analysis`` (assembly, mobility, elimination, singularity measures) -> ``kernels``
+(generated, compiled and cached numerics) -> ``motion`` (solvers, velocities, simulated
+motion) -> ``robot`` (the facade). This module is the public API: everything in
+``__all__``; the numeric layer (numba) is imported on first use.
+"""
+
+from __future__ import annotations
 
 from .analysis.assembly import AssemblyResult, assemble, solve_closure
 from .analysis.elimination import eliminate, left_null_space

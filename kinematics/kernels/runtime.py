@@ -22,24 +22,8 @@ import numpy as np
 from ..analysis.mobility import analyze
 from ..analysis.singularity import DEFAULT_THRESHOLD
 from ..description.topology import ConstraintKind, JointKind, SerialLink
+from . import layout
 from .cache import CacheState, load_module
-from .layout import (
-    DEFAULT_MAX_ITER,
-    DEFAULT_MAX_STEP,
-    DEFAULT_TOL,
-    FK,
-    IK,
-    MEASURE,
-    N_PARAMS,
-    P_CHECK_LIMITS,
-    P_MAX_ITER,
-    P_MAX_STEP,
-    P_MEASURE,
-    P_TH_A,
-    P_TH_B,
-    P_TH_N,
-    P_TOL,
-)
 
 
 class Kernels:
@@ -92,47 +76,47 @@ class Kernels:
     # -- single states and batches -----------------------------------------------------
     def ik(self, x_op, guess, params, x_out, info) -> int:
         """Inverse kinematics: ``solve(x_op, guess, params, x_out, info, IK)``."""
-        return self.solve(x_op, guess, params, x_out, info, IK)
+        return self.solve(x_op, guess, params, x_out, info, layout.IK)
 
     def fk(self, q_a, guess, params, x_out, info) -> int:
         """Forward kinematics: ``solve(q_a, guess, params, x_out, info, FK)``."""
-        return self.solve(q_a, guess, params, x_out, info, FK)
+        return self.solve(q_a, guess, params, x_out, info, layout.FK)
 
     def measure(self, x, params, info) -> int:
         """Residual, measures, working mode and limits at ``x`` (n_x,) into ``info``."""
         return self.solve(self._no_target, np.ascontiguousarray(x, dtype=float), params,
-                          np.empty(self.n_x), info, MEASURE)
+                          np.empty(self.n_x), info, layout.MEASURE)
 
     def ik_batch(self, X_op, G, params, X_out, INFO, ST) -> None:
         """IK of every row of X_op (n, n_op) from G (1 or n, n_x) into X_out, INFO, ST (n,)."""
-        self.solve_batch(X_op, G, params, X_out, INFO, ST, IK)
+        self.solve_batch(X_op, G, params, X_out, INFO, ST, layout.IK)
 
     def fk_batch(self, Q_a, G, params, X_out, INFO, ST) -> None:
         """FK of every row of Q_a (n, n_a) from G (1 or n, n_x)."""
-        self.solve_batch(Q_a, G, params, X_out, INFO, ST, FK)
+        self.solve_batch(Q_a, G, params, X_out, INFO, ST, layout.FK)
 
     def measure_batch(self, X, params, INFO, ST) -> None:
         """Checks at every row of X (n, n_x)."""
         self.solve_batch(self._no_targets, np.ascontiguousarray(X, dtype=float), params,
-                         np.empty_like(X, dtype=float), INFO, ST, MEASURE)
+                         np.empty_like(X, dtype=float), INFO, ST, layout.MEASURE)
 
     # -- helpers -----------------------------------------------------------------------
     @staticmethod
     def params(
-        tol: float = DEFAULT_TOL,
-        max_iter: int = DEFAULT_MAX_ITER,
+        tol: float = layout.DEFAULT_TOL,
+        max_iter: int = layout.DEFAULT_MAX_ITER,
         thresholds: dict[str, float] | None = None,
-        max_step: float = DEFAULT_MAX_STEP,
+        max_step: float = layout.DEFAULT_MAX_STEP,
         check_limits: bool = True,
         measure: bool = True,
     ) -> np.ndarray:
         """The ``params`` array (N_PARAMS,) of ``solve`` (see the ``P_*`` constants)."""
         th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
-        p = np.zeros(N_PARAMS)
-        p[P_TOL], p[P_MAX_ITER], p[P_MAX_STEP] = tol, max_iter, max_step
-        p[P_TH_N], p[P_TH_A], p[P_TH_B] = th["N"], th["A"], th["B"]
-        p[P_CHECK_LIMITS] = 1.0 if check_limits else 0.0
-        p[P_MEASURE] = 1.0 if measure else 0.0
+        p = np.zeros(layout.N_PARAMS)
+        p[layout.P_TOL], p[layout.P_MAX_ITER], p[layout.P_MAX_STEP] = tol, max_iter, max_step
+        p[layout.P_TH_N], p[layout.P_TH_A], p[layout.P_TH_B] = th["N"], th["A"], th["B"]
+        p[layout.P_CHECK_LIMITS] = 1.0 if check_limits else 0.0
+        p[layout.P_MEASURE] = 1.0 if measure else 0.0
         return p
 
     def new_outputs(self, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
