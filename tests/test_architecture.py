@@ -43,7 +43,7 @@ ROOMS: dict[str, tuple[tuple[str, ...], ...]] = {
         ("playback",),
         ("studies",),
         ("export",),
-        ("commands", "cli"),
+        ("commands",),
     ),
 }
 """Per package, its rooms in data-flow order; a room is the top-level modules or subpackages it holds.
@@ -52,18 +52,9 @@ A module may import modules of its own room and of the rooms before it; the pack
 ``__init__`` (its public API) may import every room and no module may import it.
 """
 
-EVERY_MODULE_IN_A_ROOM = ("planner",)
+EVERY_MODULE_IN_A_ROOM = ("kinematics", "planner")
 """Packages whose every module must sit in a room; in the others a module outside any room
 is only checked for circles, private imports and length."""
-
-PENDING: dict[str, set[tuple[str, str]]] = {
-    "private": {("kinematics.kernels", "_placement_matrix"), ("kinematics.motion", "_limit_text")},
-    "long": {("kinematics.kernels", "_eliminate"), ("kinematics.kernels", "generate_source"),
-             ("kinematics.motion", "simulate_motion")},
-}
-"""Known violations in the flat kinematics that its restructuring removes: (module, name).
-
-An entry that no longer occurs fails the test, so the list only shrinks."""
 
 LIBRARY_HOMES = {
     "ompl": ("planner.planning.spaces", "planner.planning.search"),
@@ -357,14 +348,6 @@ def find_long_functions(modules: dict[str, Module]) -> list[Finding]:
     return found
 
 
-def _without_pending(found: list[Finding], kind: str) -> list[str]:
-    """What ``found`` reports beyond the :data:`PENDING` entries of ``kind``; fails on a pending entry gone."""
-    seen = {(f.module, f.name) for f in found}
-    stale = PENDING[kind] - seen
-    assert not stale, f"PENDING[{kind!r}] lists {sorted(stale)}, which no longer occur: remove them"
-    return [str(f) for f in found if (f.module, f.name) not in PENDING[kind]]
-
-
 # --------------------------------------------------------------------------- the tests
 
 
@@ -380,7 +363,7 @@ def test_no_import_circle(modules):
 
 def test_no_private_name_crosses_modules(modules):
     """No module imports or reads a private ``_name`` of another module."""
-    assert _without_pending(find_private_imports(modules), "private") == []
+    assert [str(f) for f in find_private_imports(modules)] == []
 
 
 def test_arrows_point_down_the_rooms(modules):
@@ -405,7 +388,7 @@ def test_libraries_stay_behind_their_module(modules):
 
 def test_no_long_function(modules):
     """No function or method outside generated code has 100 lines or more."""
-    assert _without_pending(find_long_functions(modules), "long") == []
+    assert [str(f) for f in find_long_functions(modules)] == []
 
 
 def test_revalidation_shares_no_code_with_the_fast_checker(modules):
@@ -466,14 +449,14 @@ PLANTED = {
     "private attribute": ("planner/certify/outcome.py", "from . import audit\nprint(audit._limit_table)\n",
                           find_private_imports, "reads planner.certify.audit._limit_table"),
     "upward": ("planner/scene/model.py", "from ..commands import move\n", find_upward_arrows,
-               "room scene imports the later room commands/cli"),
+               "room scene imports the later room commands"),
     "api import": ("planner/scene/model.py", "import planner\n", find_upward_arrows,
                    "imports the later room planner (the public API)"),
     "outside rooms": ("planner/helpers.py", "X = 1\n", find_modules_outside_rooms, "planner.helpers"),
     "kinematics imports planner": ("kinematics/rotations.py", "import planner.exceptions\n", find_crossings,
                                    "kinematics never imports planner"),
-    "planner past the API": ("planner/scene/model.py", "from kinematics.assembly import solve_closure\n",
-                             find_crossings, "imports kinematics.assembly"),
+    "planner past the API": ("planner/scene/model.py", "from kinematics.analysis.assembly import solve_closure\n",
+                             find_crossings, "imports kinematics.analysis.assembly"),
     "stray library": ("planner/scene/model.py", "import fcl\n", find_stray_libraries, "imports fcl"),
     "long function": ("planner/scene/placement.py",
                       "def planted():\n" + "    x = 1\n" * 98 + "    return x\n", find_long_functions,

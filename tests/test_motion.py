@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from kinematics import DEFAULT_THRESHOLD, KINDS, check_configuration, forward_kinematics, simulate_motion
-from planner.cli import main as cli_main
+from planner.commands.cli import main as cli_main
 
 
 def test_3sps_through_the_base_plane_stops_before_the_type_ii_singularity(robots):
