@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planner import SceneChecker, load_scene, task_vector
-from planner.geometry.broadphase import segment_box_distance, segment_segment_distance
+from planner.geometry.enclosures import segment_box_distance, segment_segment_distance
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 
@@ -47,8 +47,8 @@ def test_segment_segment_distance_matches_brute_force():
 def test_precheck_never_changes_a_verdict(scene_name):
     """With and without the compiled broad phase, the validity checker agrees on 400 seeded states near the tasks."""
     scene = load_scene(SCENES / scene_name)
-    fast = SceneChecker(scene, precheck=True)
-    slow = SceneChecker(scene, precheck=False)
+    fast = SceneChecker(scene, precheck=True, collision="fcl")
+    slow = SceneChecker(scene, precheck=False, collision="fcl")
     a = np.concatenate([task_vector(r, "start") for r in fast.moving])
     b = np.concatenate([task_vector(r, "goal") for r in fast.moving])
     rng = np.random.default_rng(8)

@@ -1,220 +1,442 @@
-"""A conservative, compiled pre-check that certifies collision-freedom before FCL is asked.
+"""The compiled collision world: every shape of a scene in two flat arrays, one compiled call per query.
 
-Every moving shape is enclosed in a capsule (a segment and a radius: cylinders and
-capsules along their axis, spheres with a zero-length segment, anything else in its
-bounding sphere) and every obstacle in an oriented box. Pairs farther apart than
-``margin`` by these enclosures cannot touch; FCL's narrow phase decides the few others
-on the true shapes (and the whole world is asked when too many are close). The
-pre-check therefore never changes a verdict: it only skips FCL where the enclosures
-prove it unnecessary.
+Shapes are rows: kind, size, offset, world pose (see :mod:`planner.geometry.narrowphase`).
+A *moving* shape belongs to a group (a robot that moves); every other shape is *static*:
+obstacles, base plates, the robots that stay where they are. Checked pairs are those of
+:class:`planner.geometry.CollisionWorld` restricted to moving shapes: each group's own
+pairs (minus the allowed ones; its own static shapes included), each group against every
+static shape of other owners, and each pair of groups. Static shapes are never checked
+against each other.
 
-Distances: capsule-capsule by the closest points of two segments (Ericson, "Real-Time
-Collision Detection", 5.1.9); capsule-box by minimising the point-box distance, a
-convex function, along the segment (golden-section search to 1e-12 of the segment
-length, then the result lowered by that tolerance, so it stays a lower bound).
+One query (:func:`world_touch`, :func:`world_clearance`) runs, in one compiled call:
+
+1. the world box (AABB) of every moving shape, and of each group (their union);
+2. each active group's box down a bounding-volume hierarchy of the static shapes' boxes
+   (built once by :meth:`CompiledWorld.freeze_static`); each static shape reached is
+   tested against the group's shapes whose own box comes within the margin;
+3. each pair of groups (one of them active) whose boxes come within the margin: their
+   shapes' boxes pairwise;
+4. each active group's own checked pairs whose boxes come within the margin;
+
+and every primitive pair that survives goes to the exact narrow phase, stopping at the
+first contact. A pair with a mesh is tested on the mesh's bounding box instead and, when
+that comes within the margin, handed back for fcl. The cost grows with each robot's shapes
+and the obstacles near it, and with the pairs of robots that are actually close: linearly
+in the number of robots for robots spread over a scene.
+
+The whole world lives in a float array ``F`` (poses, sizes, offsets, boxes, scratch) and
+an int array ``I`` (header, kinds, groups, pairs, hierarchy, scratch); the compiled
+entries take only these two and read unowned views of them (a view without a reference
+count: compiled calls that pass arrays on would otherwise pay for counting at each call).
+The pose buffer :attr:`CompiledWorld.P` is a view into ``F``: write poses there.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Iterable, Sequence
 
 import numba
 import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
-from .shapes import ShapeKind
+from .narrowphase import CAPSULE, CYLINDER, EXACT, MESH, SPHERE, compiled_shapes, core_distance, pair_gap
+from .shapes import CollisionShape
 
-_GOLDEN = 0.6180339887498949
-_ITERATIONS = 60  # golden-section steps: 0.618^60 ~ 3e-13 of the segment
+__all__ = ["CompiledWorld", "unowned", "world_clearance", "world_touch"]
 
+_BOX_SLACK = 1e-9  # [m] boxes are compared this much inflated: their round-off must not cut a pair
+_STACK = 64  # depth of the hierarchy traversal stack (a tree of 2^32 leaves)
+_LEAF = 2  # static shapes per leaf of the hierarchy
+
+# Header of I: counts, then the offsets of the segments of F and of I.
+_N, _G, _NS, _NN, _NQ, _NM, _NMESH = range(7)
+_F_SEGMENTS = ("P", "Z", "O", "B", "NB", "GB", "S")
+_I_SEGMENTS = ("K", "GROUP", "OWNER", "MSTART", "MEMBERS", "SSTART", "SELF", "STATIC", "LEFT", "RIGHT",
+               "FIRST", "COUNT", "ACTIVE", "STACK", "MESH", "MESHN")
+_F0 = 8
+_I0 = _F0 + len(_F_SEGMENTS)
+_HEADER = _I0 + len(_I_SEGMENTS)
+
+
+@intrinsic
+def _pointer(typingctx, address):
+    """The integer ``address`` as a void pointer."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+    return types.voidptr(address), codegen
+
+
+@numba.njit(cache=True, inline="always")
+def unowned(a):
+    """A view of the C-contiguous array ``a`` that carries no reference count (valid while ``a`` lives)."""
+    return numba.carray(_pointer(a.ctypes.data), a.shape, a.dtype)
+
+
+@numba.njit(cache=True, inline="always")
+def _views(F, I):
+    """The typed views of the world's segments (see the module docstring)."""
+    n, g, ns, nn, nq, nm, nmesh = I[_N], I[_G], I[_NS], I[_NN], I[_NQ], I[_NM], I[_NMESH]
+    f, i = I[_F0:_I0], I[_I0:_HEADER]
+    P = F[f[0]:f[0] + 16 * n].reshape((n, 4, 4))
+    Z = F[f[1]:f[1] + 3 * n].reshape((n, 3))
+    O = F[f[2]:f[2] + 3 * n].reshape((n, 3))
+    B = F[f[3]:f[3] + 6 * n].reshape((n, 6))
+    NB = F[f[4]:f[4] + 6 * nn].reshape((nn, 6))
+    GB = F[f[5]:f[5] + 6 * g].reshape((g, 6))
+    S = F[f[6]:f[6] + 12].reshape((4, 3))
+    K, GROUP, OWNER = I[i[0]:i[0] + n], I[i[1]:i[1] + n], I[i[2]:i[2] + n]
+    MSTART, MEMBERS = I[i[3]:i[3] + g + 1], I[i[4]:i[4] + nm]
+    SSTART, SELF = I[i[5]:i[5] + g + 1], I[i[6]:i[6] + 2 * nq].reshape((nq, 2))
+    STATIC = I[i[7]:i[7] + ns]
+    LEFT, RIGHT, FIRST, COUNT = I[i[8]:i[8] + nn], I[i[9]:i[9] + nn], I[i[10]:i[10] + nn], I[i[11]:i[11] + nn]
+    ACTIVE, STACK = I[i[12]:i[12] + g], I[i[13]:i[13] + _STACK]
+    MESH_OUT, MESHN = I[i[14]:i[14] + 2 * nmesh].reshape((nmesh, 2)), I[i[15]:i[15] + 1]
+    return (P, Z, O, B, NB, GB, S, K, GROUP, OWNER, MSTART, MEMBERS, SSTART, SELF, STATIC, LEFT, RIGHT, FIRST,
+            COUNT, ACTIVE, STACK, MESH_OUT, MESHN)
+
+
+# ---------------------------------------------------------------------------- boxes
 
 @numba.njit(cache=True)
-def _point_box_distance(p, R, c, h):
-    """Distance from point p to the oriented box (rotation R, centre c, half sizes h)."""
-    d2 = 0.0
-    for k in range(3):
-        u = (p[0] - c[0]) * R[0, k] + (p[1] - c[1]) * R[1, k] + (p[2] - c[2]) * R[2, k]
-        e = abs(u) - h[k]
-        if e > 0.0:
-            d2 += e * e
-    return math.sqrt(d2)
-
-
-@numba.njit(cache=True)
-def segment_box_distance(a, b, R, c, h):
-    """Lower bound (tight to ~1e-12 |ab|) of the distance from segment ab to an oriented box."""
-    p = np.empty(3)
-    lo, hi = 0.0, 1.0
-    t1 = hi - _GOLDEN * (hi - lo)
-    t2 = lo + _GOLDEN * (hi - lo)
-    for k in range(3):
-        p[k] = a[k] + t1 * (b[k] - a[k])
-    f1 = _point_box_distance(p, R, c, h)
-    for k in range(3):
-        p[k] = a[k] + t2 * (b[k] - a[k])
-    f2 = _point_box_distance(p, R, c, h)
-    for _ in range(_ITERATIONS):
-        if f1 < f2:
-            hi, t2, f2 = t2, t1, f1
-            t1 = hi - _GOLDEN * (hi - lo)
-            for k in range(3):
-                p[k] = a[k] + t1 * (b[k] - a[k])
-            f1 = _point_box_distance(p, R, c, h)
-        else:
-            lo, t1, f1 = t1, t2, f2
-            t2 = lo + _GOLDEN * (hi - lo)
-            for k in range(3):
-                p[k] = a[k] + t2 * (b[k] - a[k])
-            f2 = _point_box_distance(p, R, c, h)
-    best = min(f1, f2, _point_box_distance(a, R, c, h), _point_box_distance(b, R, c, h))
-    length = math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
-    return best - 1e-12 * (1.0 + length)
-
-
-@numba.njit(cache=True)
-def segment_segment_distance(p1, q1, p2, q2):
-    """Distance between segments p1q1 and p2q2 (Ericson 5.1.9), without temporaries."""
-    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
-    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
-    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
-    a = d1x * d1x + d1y * d1y + d1z * d1z
-    e = d2x * d2x + d2y * d2y + d2z * d2z
-    f = d2x * rx + d2y * ry + d2z * rz
-    eps = 1e-18
-    if a <= eps and e <= eps:
-        s = 0.0
-        t = 0.0
-    elif a <= eps:
-        s = 0.0
-        t = min(max(f / e, 0.0), 1.0)
+def shape_box(K, Z, O, P, i, B):
+    """Write the world AABB of shape i into B[i] (lo x, y, z, hi x, y, z) [m]."""
+    kind = K[i]
+    cx, cy, cz = P[i, 0, 3], P[i, 1, 3], P[i, 2, 3]
+    if kind == SPHERE:
+        ex = ey = ez = Z[i, 0]
+    elif kind == CAPSULE or kind == CYLINDER:
+        r, h = Z[i, 0], Z[i, 1]
+        ax, ay, az = P[i, 0, 2], P[i, 1, 2], P[i, 2, 2]
+        if kind == CAPSULE:
+            ex, ey, ez = h * abs(ax) + r, h * abs(ay) + r, h * abs(az) + r
+        else:  # a disc of radius r normal to a extends r sqrt(1 - a_k^2) along axis k
+            ex = h * abs(ax) + r * math.sqrt(max(0.0, 1.0 - ax * ax))
+            ey = h * abs(ay) + r * math.sqrt(max(0.0, 1.0 - ay * ay))
+            ez = h * abs(az) + r * math.sqrt(max(0.0, 1.0 - az * az))
     else:
-        c = d1x * rx + d1y * ry + d1z * rz
-        if e <= eps:
-            t = 0.0
-            s = min(max(-c / a, 0.0), 1.0)
-        else:
-            bb = d1x * d2x + d1y * d2y + d1z * d2z
-            den = a * e - bb * bb
-            s = min(max((bb * f - c * e) / den, 0.0), 1.0) if den > eps else 0.0
-            t = (bb * s + f) / e
-            if t < 0.0:
-                t = 0.0
-                s = min(max(-c / a, 0.0), 1.0)
-            elif t > 1.0:
-                t = 1.0
-                s = min(max((bb - c) / a, 0.0), 1.0)
-    dx = rx + d1x * s - d2x * t
-    dy = ry + d1y * s - d2y * t
-    dz = rz + d1z * s - d2z * t
-    return math.sqrt(dx * dx + dy * dy + dz * dz)
+        if kind == MESH:
+            cx += P[i, 0, 0] * O[i, 0] + P[i, 0, 1] * O[i, 1] + P[i, 0, 2] * O[i, 2]
+            cy += P[i, 1, 0] * O[i, 0] + P[i, 1, 1] * O[i, 1] + P[i, 1, 2] * O[i, 2]
+            cz += P[i, 2, 0] * O[i, 0] + P[i, 2, 1] * O[i, 1] + P[i, 2, 2] * O[i, 2]
+        ex = abs(P[i, 0, 0]) * Z[i, 0] + abs(P[i, 0, 1]) * Z[i, 1] + abs(P[i, 0, 2]) * Z[i, 2]
+        ey = abs(P[i, 1, 0]) * Z[i, 0] + abs(P[i, 1, 1]) * Z[i, 1] + abs(P[i, 1, 2]) * Z[i, 2]
+        ez = abs(P[i, 2, 0]) * Z[i, 0] + abs(P[i, 2, 1]) * Z[i, 1] + abs(P[i, 2, 2]) * Z[i, 2]
+    B[i, 0], B[i, 1], B[i, 2] = cx - ex, cy - ey, cz - ez
+    B[i, 3], B[i, 4], B[i, 5] = cx + ex, cy + ey, cz + ez
+
+
+@numba.njit(cache=True, inline="always")
+def _boxes_meet(A, a, C, c, margin):
+    """Whether box A[a] comes within ``margin`` of box C[c]."""
+    m = margin + _BOX_SLACK
+    for k in range(3):
+        lo_a, hi_a, lo_c, hi_c = A[a, k], A[a, k + 3], C[c, k], C[c, k + 3]
+        if lo_a - m > hi_c or lo_c - m > hi_a:
+            return False
+    return True
 
 
 @numba.njit(cache=True)
-def capsule_segments(P, half, A, B):
-    """Segment end points A, B (n, 3) of capsules posed by P (n, 4, 4), half lengths ``half``."""
-    for i in range(P.shape[0]):
+def _group_boxes(K, Z, O, P, B, GB, MSTART, MEMBERS):
+    """Boxes of every moving shape and of each group."""
+    for g in range(GB.shape[0]):
         for k in range(3):
-            A[i, k] = P[i, k, 3] - half[i] * P[i, k, 2]
-            B[i, k] = P[i, k, 3] + half[i] * P[i, k, 2]
+            GB[g, k] = math.inf
+            GB[g, k + 3] = -math.inf
+        for q in range(MSTART[g], MSTART[g + 1]):
+            i = MEMBERS[q]
+            shape_box(K, Z, O, P, i, B)
+            for k in range(3):
+                GB[g, k] = min(GB[g, k], B[i, k])
+                GB[g, k + 3] = max(GB[g, k + 3], B[i, k + 3])
+
+
+# ---------------------------------------------------------------------------- pairs
+
+@numba.njit(cache=True)
+def _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN):
+    """Gap of one pair for a query with ``bound``: the narrow phase, or a mesh's box handed back when close.
+
+    Returns the lower bound of the distance (<= 0: contact); a mesh pair counts as
+    ``bound`` + 1 here and is recorded in MESH_OUT when its box comes within ``bound``.
+    """
+    ki, kj = K[i], K[j]
+    if ki != MESH and kj != MESH:
+        return pair_gap(K, Z, O, P, i, j, bound, rel, S)
+    radii = 0.0
+    if ki == SPHERE or ki == CAPSULE:
+        radii += Z[i, 0]
+    if kj == SPHERE or kj == CAPSULE:
+        radii += Z[j, 0]
+    d, _, hit = core_distance(K, Z, O, P, i, j, bound + radii, rel, S)
+    if hit or d - radii <= bound:
+        m = MESHN[0]
+        if m < MESH_OUT.shape[0]:
+            MESH_OUT[m, 0], MESH_OUT[m, 1] = i, j
+        MESHN[0] = m + 1
+    return bound + 1.0
 
 
 @numba.njit(cache=True)
-def close_pairs(A, B, rad, pairs, box_R, box_c, box_h, shape_box, margin, n_shapes, out, group, box_rad, balls):
-    """Every pair the enclosures cannot clear, into out (m, 2); returns how many.
+def scene_gap(P, Z, O, B, NB, GB, S, K, OWNER, MSTART, MEMBERS, SSTART, SELF, STATIC, LEFT, RIGHT, FIRST, COUNT,
+              ACTIVE, STACK, MESH_OUT, MESHN, bound, rel, first_contact):
+    """Smallest gap over the checked pairs of the active groups, capped at ``bound`` + 1 (see the module docstring).
 
-    Shapes are numbered 0..n_shapes-1, box k is n_shapes + k. Stops early (returning
-    out.shape[0] + 1) when there are more than out can hold. ``group`` (n_shapes,) is
-    each shape's robot (-1: not moving), ``box_rad`` each box's bounding-ball radius,
-    ``balls`` (n_groups, 4) scratch for each robot's bounding ball: a shape-box pair is
-    skipped at once when its robot's ball is clear of the box's.
+    Args:
+        P ... MESHN: the world's views (:func:`world_touch` makes them).
+        bound: Pairs whose boxes stay farther than this [m] are skipped; gaps above it
+            may be returned as any larger value.
+        rel: Relative accuracy of the narrow phase's distances.
+        first_contact: Stop at the first pair within ``bound`` (a yes/no query).
+
+    Returns:
+        The smallest gap found, or ``bound`` + 1 when no pair comes within ``bound``;
+        MESHN[0] mesh pairs whose boxes come within ``bound`` are in MESH_OUT.
     """
-    balls[:, :] = 0.0
-    for i in range(A.shape[0]):  # centre: mean of the segment mid-points of the robot's shapes
-        g = group[i]
-        if g >= 0:
-            for a in range(3):
-                balls[g, a] += 0.5 * (A[i, a] + B[i, a])
-            balls[g, 3] += 1.0
-    for g in range(balls.shape[0]):
-        if balls[g, 3] > 0:
-            for a in range(3):
-                balls[g, a] /= balls[g, 3]
-        balls[g, 3] = 0.0
-    for i in range(A.shape[0]):  # radius: farthest capsule end plus its radius
-        g = group[i]
-        if g >= 0:
-            for P in (A, B):
-                d = math.sqrt((P[i, 0] - balls[g, 0]) ** 2 + (P[i, 1] - balls[g, 1]) ** 2
-                              + (P[i, 2] - balls[g, 2]) ** 2) + rad[i]
-                if d > balls[g, 3]:
-                    balls[g, 3] = d
-    n = 0
-    for q in range(pairs.shape[0]):
-        i, j = pairs[q, 0], pairs[q, 1]
-        if segment_segment_distance(A[i], B[i], A[j], B[j]) - rad[i] - rad[j] <= margin:
-            if n == out.shape[0]:
-                return n + 1
-            out[n, 0], out[n, 1] = i, j
-            n += 1
-    mid = np.empty(3)
-    for q in range(shape_box.shape[0]):
-        i, k = shape_box[q, 0], shape_box[q, 1]
-        g = group[i]
-        gap = math.sqrt((balls[g, 0] - box_c[k, 0]) ** 2 + (balls[g, 1] - box_c[k, 1]) ** 2
-                        + (balls[g, 2] - box_c[k, 2]) ** 2) - balls[g, 3] - box_rad[k]
-        if gap > margin:
+    MESHN[0] = 0
+    best = bound + 1.0
+    _group_boxes(K, Z, O, P, B, GB, MSTART, MEMBERS)
+    n_groups = GB.shape[0]
+    for g in range(n_groups):  # against the static shapes
+        if ACTIVE[g] == 0 or NB.shape[0] == 0:
             continue
-        half = 0.0
-        for a in range(3):
-            mid[a] = 0.5 * (A[i, a] + B[i, a])
-            half += (B[i, a] - A[i, a]) ** 2
-        if _point_box_distance(mid, box_R[k], box_c[k], box_h[k]) - 0.5 * math.sqrt(half) - rad[i] > margin:
+        top = 0
+        STACK[0] = 0
+        while top >= 0:
+            node = STACK[top]
+            top -= 1
+            if not _boxes_meet(GB, g, NB, node, bound):
+                continue
+            if COUNT[node] == 0:
+                STACK[top + 1], STACK[top + 2] = LEFT[node], RIGHT[node]
+                top += 2
+                continue
+            for q in range(FIRST[node], FIRST[node] + COUNT[node]):
+                s = STATIC[q]
+                for p in range(MSTART[g], MSTART[g + 1]):
+                    i = MEMBERS[p]
+                    if OWNER[s] != OWNER[i] and _boxes_meet(B, i, B, s, bound):
+                        best = min(best, _pair(K, Z, O, P, S, i, s, bound, rel, MESH_OUT, MESHN))
+                        if best <= bound and (first_contact or best <= 0.0):
+                            return best
+    for g in range(n_groups):  # pairs of groups
+        for h in range(g + 1, n_groups):
+            if (ACTIVE[g] == 0 and ACTIVE[h] == 0) or not _boxes_meet(GB, g, GB, h, bound):
+                continue
+            for p in range(MSTART[g], MSTART[g + 1]):
+                i = MEMBERS[p]
+                if not _boxes_meet(B, i, GB, h, bound):
+                    continue
+                for r in range(MSTART[h], MSTART[h + 1]):
+                    j = MEMBERS[r]
+                    if _boxes_meet(B, i, B, j, bound):
+                        best = min(best, _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN))
+                        if best <= bound and (first_contact or best <= 0.0):
+                            return best
+    for g in range(n_groups):  # each group's own pairs
+        if ACTIVE[g] == 0:
             continue
-        if segment_box_distance(A[i], B[i], box_R[k], box_c[k], box_h[k]) - rad[i] <= margin:
-            if n == out.shape[0]:
-                return n + 1
-            out[n, 0], out[n, 1] = i, n_shapes + k
-            n += 1
-    return n
+        for q in range(SSTART[g], SSTART[g + 1]):
+            i, j = SELF[q, 0], SELF[q, 1]
+            if _boxes_meet(B, i, B, j, bound):
+                best = min(best, _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN))
+                if best <= bound and (first_contact or best <= 0.0):
+                    return best
+    return best
 
 
-@dataclass(frozen=True)
-class Enclosure:
-    """Capsule enclosing a shape: half segment length along local z and radius [scene unit]."""
+@numba.njit(cache=True)
+def world_touch(F, I, margin):
+    """Whether any checked pair of the active groups comes within ``margin`` [m] (0: contact), one compiled call.
 
-    half: float
-    radius: float
+    Args:
+        F, I: The world's arrays (:class:`CompiledWorld`), poses written into its pose rows.
+        margin: Safety distance [m]; pairs closer than this count as touching.
+
+    Returns:
+        1 when a primitive pair touches; otherwise 0, or -k when k mesh pairs (written
+        to the world's mesh segment, see :meth:`CompiledWorld.mesh_pairs`) are close
+        enough that fcl must decide.
+    """
+    v = _views(unowned(F), unowned(I))
+    gap = scene_gap(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[9], v[10], v[11], v[12], v[13], v[14], v[15],
+                    v[16], v[17], v[18], v[19], v[20], v[21], v[22], margin, EXACT, True)
+    if gap <= margin:
+        return 1
+    return -v[22][0]
 
 
-def enclosure(shape) -> Enclosure:
-    """The capsule enclosing a collision shape (in its own frame, centred, along z)."""
-    k = shape.kind
-    if k in (ShapeKind.CYLINDER, ShapeKind.CAPSULE):
-        r, length = shape.size
-        # a cylinder of radius r and length l lies inside the capsule of radius r on its axis
-        return Enclosure(0.5 * length, r)
-    if k is ShapeKind.SPHERE:
-        return Enclosure(0.0, shape.size[0])
-    if k is ShapeKind.BOX:
-        return Enclosure(0.0, 0.5 * float(np.linalg.norm(shape.size)))
-    return Enclosure(0.0, float(np.max(np.linalg.norm(shape.mesh.vertices, axis=1))))
+@numba.njit(cache=True)
+def world_clearance(F, I, cap, rel):
+    """Lower bound of the smallest distance over the checked pairs of the active groups, one compiled call.
+
+    Args:
+        F, I: The world's arrays.
+        cap: Pairs farther apart than ``cap`` [m] are not measured.
+        rel: Relative accuracy of the distances (a lower bound within ``rel`` of the
+            true distance; :data:`planner.geometry.narrowphase.EXACT` to rounding).
+
+    Returns:
+        The smallest distance when below ``cap`` (<= 0 on contact: the depth is not
+        measured), else ``cap``; mesh pairs within ``cap`` are left for fcl as in
+        :func:`world_touch` (their count is in the world's mesh counter).
+    """
+    v = _views(unowned(F), unowned(I))
+    gap = scene_gap(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[9], v[10], v[11], v[12], v[13], v[14], v[15],
+                    v[16], v[17], v[18], v[19], v[20], v[21], v[22], cap, rel, False)
+    return min(gap, cap)
 
 
-def obstacle_box(shape, T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Oriented box (R (3,3), centre (3,), half sizes (3,)) enclosing an obstacle posed at T."""
-    k = shape.kind
-    R = T[:3, :3].copy()
-    c = T[:3, 3].copy()
-    if k is ShapeKind.BOX:
-        h = 0.5 * np.asarray(shape.size, dtype=float)
-    elif k is ShapeKind.CYLINDER:
-        h = np.array([shape.size[0], shape.size[0], 0.5 * shape.size[1]])
-    elif k is ShapeKind.CAPSULE:
-        h = np.array([shape.size[0], shape.size[0], 0.5 * shape.size[1] + shape.size[0]])
-    elif k is ShapeKind.SPHERE:
-        h = np.full(3, shape.size[0])
-    else:
-        lo, hi = np.asarray(shape.mesh.bounds, dtype=float)
-        h = 0.5 * (hi - lo)
-        c = c + R @ (0.5 * (lo + hi))
-    return R, c, h + 1e-12 * (1.0 + np.abs(c).max())  # round-off of the pose must not shrink the box
+class CompiledWorld:
+    """The arrays of :func:`world_touch` and :func:`world_clearance` for a fixed set of shapes.
+
+    Args:
+        shapes: Every shape, in row order (the rows of :attr:`P`).
+        group: Per shape, its moving group (0 .. n_groups - 1), or -1 for a static shape.
+        owner: Per shape, an owner id (e.g. the scene robot; -1 for obstacles): a group is
+            never checked by the broad phase against static shapes of its own owner (list
+            those pairs in ``self_pairs``).
+        self_pairs: Per group, the checked pairs (i, j) of its own: among its shapes, and
+            its shapes against static shapes of the same owner.
+        max_mesh_pairs: Room for mesh pairs handed back per query (more are counted).
+
+    Static shapes are those with group -1; pose them in :attr:`P` then call
+    :meth:`freeze_static` before the first query.
+    """
+
+    def __init__(self, shapes: Sequence[CollisionShape], group: Sequence[int], owner: Sequence[int],
+                 self_pairs: Sequence[Sequence[tuple[int, int]]], max_mesh_pairs: int = 64) -> None:
+        n = len(shapes)
+        self.names = tuple(s.name for s in shapes)
+        self.group = np.asarray(group, dtype=np.int64).reshape(n)
+        self.n_groups = len(self_pairs)
+        kinds, sizes, offsets = compiled_shapes(list(shapes))
+        members = [np.flatnonzero(self.group == g) for g in range(self.n_groups)]
+        static = np.flatnonzero(self.group < 0)
+        pairs = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in self_pairs]
+        counts = (n, self.n_groups, len(static), max(2 * len(static) - 1, 0), sum(len(p) for p in pairs),
+                  sum(len(m) for m in members), max_mesh_pairs)
+        f_sizes = (16 * n, 3 * n, 3 * n, 6 * n, 6 * counts[_NN], 6 * self.n_groups, 12)
+        i_sizes = (n, n, n, self.n_groups + 1, counts[_NM], self.n_groups + 1, 2 * counts[_NQ], counts[_NS],
+                   counts[_NN], counts[_NN], counts[_NN], counts[_NN], self.n_groups, _STACK, 2 * max_mesh_pairs, 1)
+        self.F = np.zeros(sum(f_sizes))
+        self.I = np.zeros(_HEADER + sum(i_sizes), dtype=np.int64)
+        self.I[:len(counts)] = counts
+        self._f = dict(zip(_F_SEGMENTS, _offsets(0, f_sizes), strict=True))
+        self._i = dict(zip(_I_SEGMENTS, _offsets(_HEADER, i_sizes), strict=True))
+        self.I[_F0:_I0] = [self._f[s] for s in _F_SEGMENTS]
+        self.I[_I0:_HEADER] = [self._i[s] for s in _I_SEGMENTS]
+        self.P = self._fv("P", (n, 4, 4))
+        """Pose buffer ``Ts_world_shape`` (n, 4, 4), rows in shape order: write poses here."""
+        self.P[:] = np.eye(4)
+        self._fv("Z", (n, 3))[:] = sizes
+        self._fv("O", (n, 3))[:] = offsets
+        self._iv("K", (n,))[:] = kinds
+        self._iv("GROUP", (n,))[:] = self.group
+        self._iv("OWNER", (n,))[:] = np.asarray(owner, dtype=np.int64).reshape(n)
+        self._iv("MSTART", (self.n_groups + 1,))[:] = np.cumsum([0] + [len(m) for m in members])
+        if members:
+            self._iv("MEMBERS", (counts[_NM],))[:] = np.concatenate(members)
+        self._iv("SSTART", (self.n_groups + 1,))[:] = np.cumsum([0] + [len(p) for p in pairs])
+        if counts[_NQ]:
+            self._iv("SELF", (counts[_NQ], 2))[:] = np.concatenate(pairs)
+        self._static = static
+        self.set_active(None)
+        self.frozen = False
+
+    def _fv(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        size = math.prod(shape)
+        return self.F[self._f[name]:self._f[name] + size].reshape(shape)
+
+    def _iv(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        size = math.prod(shape)
+        return self.I[self._i[name]:self._i[name] + size].reshape(shape)
+
+    def freeze_static(self) -> None:
+        """Box the static shapes at their poses in :attr:`P` and build their hierarchy (once they are posed)."""
+        n = len(self.names)
+        B = self._fv("B", (n, 6))
+        kinds, sizes, offsets = self._iv("K", (n,)), self._fv("Z", (n, 3)), self._fv("O", (n, 3))
+        for i in self._static:
+            shape_box(kinds, sizes, offsets, self.P, int(i), B)
+        static = self._static
+        nn = int(self.I[_NN])
+        nodes = _Hierarchy(B[static], nn)
+        self._iv("STATIC", (len(static),))[:] = static[nodes.order]
+        self._fv("NB", (nn, 6))[:] = nodes.boxes
+        for name, column in (("LEFT", nodes.left), ("RIGHT", nodes.right), ("FIRST", nodes.first),
+                             ("COUNT", nodes.count)):
+            self._iv(name, (nn,))[:] = column
+        self.frozen = True
+
+    def set_active(self, groups: Iterable[int] | None) -> None:
+        """Check only the pairs involving these groups from now on (``None``: every group)."""
+        active = self._iv("ACTIVE", (self.n_groups,))
+        if groups is None:
+            active[:] = 1
+            return
+        active[:] = 0
+        for g in groups:
+            active[g] = 1
+
+    def touch(self, margin: float = 0.0) -> int:
+        """:func:`world_touch` on this world."""
+        return world_touch(self.F, self.I, margin)
+
+    def clearance(self, cap: float, rel: float = 1e-6) -> float:
+        """:func:`world_clearance` on this world."""
+        return world_clearance(self.F, self.I, cap, rel)
+
+    def mesh_pairs(self) -> np.ndarray:
+        """The mesh pairs (row indices, (k, 2)) the last query handed back, or raise if they did not fit."""
+        k = int(self.I[self._i["MESHN"]])
+        out = self._iv("MESH", (int(self.I[_NMESH]), 2))
+        if k > len(out):
+            raise OverflowError(f"{k} mesh pairs are close, more than the {len(out)} a query can hand back")
+        return out[:k]
+
+
+def _offsets(start: int, sizes: Sequence[int]) -> list[int]:
+    """Start of each segment laid out one after another from ``start``."""
+    out, at = [], start
+    for s in sizes:
+        out.append(at)
+        at += s
+    return out
+
+
+class _Hierarchy:
+    """A bounding-volume hierarchy of boxes (n, 6) in flat arrays: node 0 is the root; leaves hold <= 2 boxes."""
+
+    def __init__(self, boxes: np.ndarray, n_nodes: int) -> None:
+        self.boxes = np.zeros((n_nodes, 6))
+        self.left = np.zeros(n_nodes, dtype=np.int64)
+        self.right = np.zeros(n_nodes, dtype=np.int64)
+        self.first = np.zeros(n_nodes, dtype=np.int64)
+        self.count = np.zeros(n_nodes, dtype=np.int64)
+        self.order: list[int] = []
+        self._n = 0
+        if len(boxes):
+            self._build(boxes, np.arange(len(boxes)))
+
+    def _build(self, boxes: np.ndarray, items: np.ndarray) -> int:
+        """Add the node holding ``items`` (indices into boxes) and its subtree; returns its index."""
+        node = self._n
+        self._n += 1
+        self.boxes[node, :3] = boxes[items, :3].min(axis=0)
+        self.boxes[node, 3:] = boxes[items, 3:].max(axis=0)
+        if len(items) <= _LEAF:
+            self.first[node] = len(self.order)
+            self.count[node] = len(items)
+            self.order += items.tolist()
+            return node
+        centres = 0.5 * (boxes[items, :3] + boxes[items, 3:])
+        axis = int(np.argmax(np.ptp(centres, axis=0)))
+        ranked = items[np.argsort(centres[:, axis], kind="stable")]
+        half = len(ranked) // 2
+        self.left[node] = self._build(boxes, ranked[:half])
+        self.right[node] = self._build(boxes, ranked[half:])
+        return node

@@ -108,25 +108,28 @@ class SpaceTimeChecker:
                 for p in self.earlier if not only_moving or t < p.end}
 
     def pose_earlier(self, t: float) -> None:
-        """Pose every earlier robot at time t in the checker's collision world (skipping unchanged ones)."""
+        """Pose every earlier robot at time t in the checker's pose buffer (skipping unchanged ones)."""
         for p in self.earlier:
             last = self._posed_at.get(p.name)
             if last is not None and (last == t or (last >= p.end and t >= p.end)):
                 continue
-            self.checker.world.set_group_poses(p.name, self.checker.shape_poses(p.name, p.q_at(t)))
+            self.checker.place(p.name, self.checker.shape_poses(p.name, p.q_at(t)))
             self._posed_at[p.name] = t
 
     def collides(self, t: float, poses: np.ndarray) -> bool:
         """Whether robot k, posed at ``poses``, touches anything with the earlier robots at time t."""
         self.pose_earlier(t)
-        self.checker.world.set_group_poses(self.name, poses)
-        return self.checker.world.in_collision(self.groups)
+        self.checker.place(self.name, poses)
+        return self.checker.collides(self.groups)
 
     def clearance(self, t: float, poses: np.ndarray) -> float:
-        """Robot k's clearance (<= 0: contact) to everything, with the earlier robots at time t."""
+        """Lower bound of robot k's clearance to everything (0: contact), with the earlier robots at time t.
+
+        Capped at the checker's ``clearance_cap``: farther shapes cannot matter to a motion step.
+        """
         self.pose_earlier(t)
-        self.checker.world.set_group_poses(self.name, poses)
-        return self.checker.world.clearance(self.groups).distance
+        self.checker.place(self.name, poses)
+        return self.checker.clearance_bound(self.groups)
 
     def contacts(self, t: float, x: np.ndarray) -> list[str]:
         """Every reason why robot k is invalid at (x, t), for people."""
@@ -135,8 +138,8 @@ class SpaceTimeChecker:
             return [str(s.problem)]
         reasons = [m for m, _ in self.rc.problems(s.x, s.sigma, s.det_signs)]
         self.pose_earlier(t)
-        self.checker.world.set_group_poses(self.name, self.checker.shape_poses(self.name, s.x))
-        reasons += [f"collision: {a} touches {b}" for a, b in self.checker.world.contacts(self.groups, max_pairs=10)]
+        self.checker.place(self.name, self.checker.shape_poses(self.name, s.x))
+        reasons += [f"collision: {a} touches {b}" for a, b in self.checker.collision.contacts(self.groups, 10)]
         return reasons
 
     # -- states -------------------------------------------------------------------------------
@@ -215,7 +218,7 @@ class _SpaceTimeWalk:
             return REFINE
         d = st.clearance(t, poses_k)
         if d <= 0.0:
-            pair = st.checker.world.contacts(st.groups, max_pairs=1)
+            pair = st.checker.collision.contacts(st.groups, max_pairs=1)
             what = f"collision {pair[0][0]} - {pair[0][1]}" if pair else "collision"
             return f"at {f:.4f} of the motion (t = {t:.4g} s): {what}"
         verdict = certify_step(own + others, self.d, d, depth, self.max_depth)

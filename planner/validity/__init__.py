@@ -1,10 +1,11 @@
 """The validity room: kinematic and collision validity of states, and certified validity of motions."""
 
-from .motion import REFINE, bisect_walk, certify_step, sweep_bound
+from .collision import COLLISION_MODES, MAX_NARROW_PAIRS, SceneCollision
+from .motion import RAKE, REFINE, bisect_walk, certify_step, rake_order, sweep_bound
 from .robot_checker import REASONS, JointSolution, RobotChecker
-from .scene_checker import MAX_NARROW_PAIRS, SceneChecker
+from .scene_checker import SceneChecker
 
 __all__ = [
-    "MAX_NARROW_PAIRS", "REASONS", "REFINE", "JointSolution", "RobotChecker", "SceneChecker",
-    "bisect_walk", "certify_step", "sweep_bound",
+    "COLLISION_MODES", "MAX_NARROW_PAIRS", "RAKE", "REASONS", "REFINE", "JointSolution", "RobotChecker",
+    "SceneChecker", "SceneCollision", "bisect_walk", "certify_step", "rake_order", "sweep_bound",
 ]

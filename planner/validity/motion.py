@@ -10,6 +10,8 @@ import numpy as np
 
 REFINE = "refine"
 """What :func:`certify_step` answers when the step must be halved."""
+RAKE = 7
+"""How many states of a motion are raked before its walk: the middle, the quarters, the eighths."""
 
 
 def certify_step(sweep: float, d0: float, d1: float, depth: int, max_depth: int) -> str | None:
@@ -53,6 +55,33 @@ def bisect_walk(n: int, step: Callable[[float, int], str | None]) -> str | None:
             stack.pop()
             prev_t = t
     return None
+
+
+def rake_order(n: int, limit: int | None = None) -> list[int]:
+    """The inner states 1 .. n-1 of a motion cut into n steps, coarse to fine: middle, quarters, eighths, ...
+
+    Each level halves the intervals of the one before (VAMP's "rake" spreads its checks
+    the same way), so a collision anywhere along the motion is met after a few states.
+
+    Args:
+        n: Number of steps of the motion.
+        limit: Return at most this many states (the coarsest ones).
+
+    Returns:
+        Step indices k (state k/n), each once.
+    """
+    out: list[int] = []
+    intervals = [(0, n)]
+    while intervals and (limit is None or len(out) < limit):
+        finer = []
+        for lo, hi in intervals:
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            out.append(mid)
+            finer += [(lo, mid), (mid, hi)]
+        intervals = finer
+    return out if limit is None else out[:limit]
 
 
 @numba.njit(cache=True)

@@ -15,6 +15,7 @@ from ..scene import SceneRobot
 
 REASONS = ("closure", "working_mode", "limits", "singular", "collision")
 """Categories of invalidity, in the order they are checked."""
+_UNDECIDED = kn.S_NOT_CONVERGED | kn.S_WRONG_MODE | kn.S_FALSE_ROOT  # status bits that depend on the guess
 
 
 @dataclass
@@ -137,6 +138,23 @@ class RobotChecker:
         if not within_limits(x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
             return None
         return x.copy()
+
+    def solve_verdict(self, x_op: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray | None, bool]:
+        """Motion rakes: (joint vector, False) when valid; (None, True) when solved in the working mode but
+        out of a limit or near-singular (invalid whatever the guess); (None, False) when not solved in
+        the working mode from ``guess`` (undecided)."""
+        if self.backend == "numpy":
+            s = self._solve_numpy(x_op, guess)
+            if s.converged and s.problem is None:
+                return s.x, False
+            return None, s.converged and s.category in ("limits", "singular")
+        status = self.kernels.ik(x_op, guess, self.params, self._x, self._info)
+        if status & _UNDECIDED:
+            return None, False
+        if status != 0 or not within_limits(self._x, self.lower, self.upper, self.cone_rx, self.cone_ry,
+                                            self.cone_cos):
+            return None, True
+        return self._x.copy(), False
 
     def solve_step(self, x_op: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray | None, tuple[int, int]]:
         """Motion checks: (joint vector or None when invalid, orientation signs), continued from ``guess``."""

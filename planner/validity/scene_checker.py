@@ -31,26 +31,33 @@ import numpy as np
 
 from kinematics import attached_poses
 
-from ..geometry import CollisionWorld, RobotGeometry, derive_geometry, obstacle_shape
-from ..geometry.broadphase import capsule_segments, close_pairs, enclosure, obstacle_box
+from ..geometry import RobotGeometry, derive_geometry
 from ..scene import Scene, rest_configuration
-from .motion import REFINE, bisect_walk, certify_step, sweep_bound
+from .collision import SceneCollision
+from .motion import RAKE, REFINE, bisect_walk, certify_step, rake_order, sweep_bound
 from .robot_checker import JointSolution, RobotChecker
-
-MAX_NARROW_PAIRS = 24
-"""Above this many close pairs, FCL's managers check the whole world instead of pair by pair."""
 
 
 class SceneChecker:
     """State and motion validity for the robots of a scene that move; the others are posed once.
 
-    Collisions: a compiled pre-check (:mod:`planner.geometry.broadphase`) encloses every shape in a
-    capsule and every obstacle in a box and certifies most free states without FCL;
-    FCL decides whenever an enclosure comes within ``margin`` of another.
+    Collisions (:class:`planner.validity.collision.SceneCollision`): by default every
+    primitive pair is decided in one compiled call (broad phase and exact narrow phase),
+    fcl only for meshes; ``collision="fcl"`` selects the previous path (an enclosure
+    pre-check, fcl's narrow phase on the pairs it cannot clear), the benchmarks' baseline.
+
+    Args:
+        scene: The scene.
+        moving: Names of the robots that move (default: those with a task).
+        sweep_step: Largest displacement of a link between checked states of a motion
+            [scene unit] (default: half the smallest link radius).
+        backend: "compiled" or "numpy": the kinematic checks' implementation.
+        precheck: fcl path only: the enclosure pre-check before fcl.
+        collision: "compiled" (default) or "fcl".
     """
 
     def __init__(self, scene: Scene, moving: list[str] | None = None, *, sweep_step: float | None = None,
-                 backend: str = "compiled", precheck: bool = True) -> None:
+                 backend: str = "compiled", precheck: bool = True, collision: str = "compiled") -> None:
         self.scene = scene
         self.backend = backend
         self.precheck = precheck
@@ -58,10 +65,8 @@ class SceneChecker:
         self._moving_names = [r.name for r in self.moving]
         self.checkers = {r.name: RobotChecker(r, backend) for r in scene.robots}
         self.geometry: dict[str, RobotGeometry] = {r.name: derive_geometry(r) for r in scene.robots}
-        shapes = [s.shape for g in self.geometry.values() for s in g.shapes]
-        obstacles = [(obstacle_shape(o), o.T_world_obstacle) for o in scene.obstacles]
-        allowed = [p for g in self.geometry.values() for p in g.allowed_pairs]
-        self.world = CollisionWorld(shapes, obstacles, allowed)
+        self.collision = SceneCollision(scene, self.geometry, self.moving, collision, precheck)
+        self.world = self.collision.world
         radii = [min(sh.shape.size[0] for sh in g.shapes if sh.shape.kind.name in ("CYLINDER", "CAPSULE", "SPHERE"))
                  for g in self.geometry.values()]
         self.sweep_step = sweep_step if sweep_step is not None else 0.5 * min(radii)
@@ -69,82 +74,34 @@ class SceneChecker:
         self._setup_posing()
         for r in scene.robots:  # the robots that do not move stay at their rest configuration
             self.pose_robot(r.name, self.checkers[r.name].x_ref if r in self.moving else rest_configuration(r))
-        self._setup_precheck(shapes, obstacles)
+        self.collision.freeze()
+        self._row_views = {name: self.collision.P[rows] for name, rows in self._rows.items()}
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
         self.n_checks = 0
         self.n_motion_checks = 0
-        self.n_fcl = 0
+
+    @property
+    def n_fcl(self) -> int:
+        """Collision queries that needed fcl."""
+        return self.collision.n_fcl
+
+    @property
+    def _P(self) -> np.ndarray:
+        """The robots' shape poses, (n_shapes, 4, 4)."""
+        return self.collision.P
 
     def _setup_posing(self) -> None:
         """Arrays for posing each robot's shapes with one compiled call."""
         self._pose_args = {}
-        start = 0
-        self._rows = {}
+        self._row_views: dict[str, np.ndarray] = {}  # views of the buffer, once it is final
+        self._rows = self.collision.rows
         for r in self.scene.robots:
             g = self.geometry[r.name]
             chain = self.checkers[r.name].chain
             link = np.array([chain.index[s.link] for s in g.shapes], dtype=np.int64)
             local = np.ascontiguousarray(np.array([s.T_link_shape for s in g.shapes]))
             self._pose_args[r.name] = (np.ascontiguousarray(r.T_world_base), float(r.scale), link, local)
-            self._rows[r.name] = slice(start, start + len(g.shapes))
-            start += len(g.shapes)
-        self._P = np.zeros((start, 4, 4))
-
-    def _setup_precheck(self, shapes, obstacles) -> None:
-        """Enclosures for the pre-check: capsules for moving links, boxes for everything static.
-
-        Static: obstacles, every base plate, every shape of a robot without a task.
-        """
-        moving_robots = {r.name for r in self.moving}
-        owner = {ls.shape.name: (r.name, ls.link) for r in self.scene.robots for ls in self.geometry[r.name].shapes}
-        base = {r.name: r.robot.mechanism.base for r in self.scene.robots}
-        index = {s.name: i for i, s in enumerate(shapes)}
-
-        def is_moving(name: str) -> bool:
-            robot, link = owner[name]
-            return robot in moving_robots and link != base[robot]
-
-        mov = [s for s in shapes if is_moving(s.name)]
-        enc = [enclosure(s) for s in shapes]
-        self._half = np.array([e.half for e in enc])
-        self._rad = np.array([e.radius for e in enc])
-        self._A = np.zeros((len(shapes), 3))
-        self._B = np.zeros((len(shapes), 3))
-        allowed = self.world.allowed_pairs
-        pairs = [(index[a.name], index[b.name]) for i, a in enumerate(mov) for b in mov[i + 1:]
-                 if frozenset((a.name, b.name)) not in allowed]
-        self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
-        boxes, box_names = [], []
-        for sh, T in obstacles:
-            boxes.append(obstacle_box(sh, np.asarray(T, dtype=float)))
-            box_names.append(sh.name)
-        for sh in shapes:
-            if not is_moving(sh.name):
-                boxes.append(obstacle_box(sh, self._P[index[sh.name]]))
-                box_names.append(sh.name)
-        self._box_R = np.array([b[0] for b in boxes]).reshape(-1, 3, 3)
-        self._box_c = np.array([b[1] for b in boxes]).reshape(-1, 3)
-        self._box_h = np.array([b[2] for b in boxes]).reshape(-1, 3)
-        self._shape_box = np.array([(index[a.name], k) for a in mov for k, bn in enumerate(box_names)
-                                    if frozenset((a.name, bn)) not in allowed], dtype=np.int64).reshape(-1, 2)
-        self.margin = 1e-9
-        # narrow phase: names and poses numbered like broadphase.close_pairs (shapes, then boxes)
-        self._narrow_names = [s.name for s in shapes] + box_names
-        n = len(shapes)
-        P_all = np.tile(np.eye(4), (n + len(boxes), 1, 1))
-        P_all[:n] = self._P
-        for k, bn in enumerate(box_names):
-            if bn in index:
-                P_all[n + k] = self._P[index[bn]]
-        self._P_all = P_all
-        self._P = P_all[:n]  # a view: posing writes into P_all
-        self._close = np.zeros((MAX_NARROW_PAIRS, 2), dtype=np.int64)
-        robot_of = {r.name: g for g, r in enumerate(self.moving)}
-        self._group = np.array([robot_of[owner[sh.name][0]] if is_moving(sh.name) else -1 for sh in shapes],
-                               dtype=np.int64)
-        self._box_rad = np.linalg.norm(self._box_h, axis=1) if len(boxes) else np.zeros(0)
-        self._balls = np.zeros((max(len(self.moving), 1), 4))
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
@@ -162,9 +119,13 @@ class SceneChecker:
     def _pose_rows(self, name: str, x: np.ndarray) -> np.ndarray:
         """Pose robot ``name``'s shapes into the scene-wide pose buffer (no FCL); returns its rows."""
         T_wb, scale, link, local = self._pose_args[name]
-        rows = self._P[self._rows[name]]
+        rows = self._row_views[name] if self._row_views else self._P[self._rows[name]]
         attached_poses(self.checkers[name].chain.poses_into(x), T_wb, scale, link, local, rows)
         return rows
+
+    def place(self, name: str, poses: np.ndarray) -> None:
+        """Write robot ``name``'s shape poses (n_shapes, 4, 4) into the buffer (no FCL)."""
+        self._row_views[name][:] = poses
 
     def pose_robot(self, name: str, x: np.ndarray) -> np.ndarray:
         """Pose robot ``name``'s shapes in the buffer and in the collision world; returns the poses."""
@@ -172,43 +133,16 @@ class SceneChecker:
         self.world.set_group_poses(name, rows)
         return rows
 
-    def collides(self) -> bool:
-        """Collision verdict for the poses in the buffer: compiled broad phase, FCL narrow phase on close pairs."""
-        if self.precheck:
-            capsule_segments(self._P, self._half, self._A, self._B)
-            n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
-                            self._shape_box, self.margin, len(self._half), self._close, self._group, self._box_rad,
-                            self._balls)
-            if n == 0:
-                return False
-            if n <= MAX_NARROW_PAIRS:
-                self.n_fcl += 1
-                return self.world.pairs_in_collision(self._close[:n].tolist(), self._narrow_names, self._P_all)
-        self.n_fcl += 1
-        for r in self.moving:
-            self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
-        return self.world.in_collision(groups=self._moving_names)
+    def collides(self, groups: list[str] | None = None, margin: float = 0.0) -> bool:
+        """Whether the poses in the buffer touch (pairs of moving robots ``groups``, default all; within ``margin``)."""
+        return self.collision.touches(groups, margin)
 
-    def clearance_bound(self) -> float:
+    def clearance_bound(self, groups: list[str] | None = None) -> float:
         """Lower bound of the moving shapes' clearance for the poses in the buffer, capped at ``clearance_cap``.
 
-        Pairs whose enclosures are farther apart than the cap count as the cap; FCL measures
-        the others exactly. 0 means contact.
+        Pairs farther apart than the cap count as the cap; 0 means contact.
         """
-        capsule_segments(self._P, self._half, self._A, self._B)
-        n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
-                        self._shape_box, self.clearance_cap, len(self._half), self._close, self._group,
-                        self._box_rad, self._balls)
-        if n == 0:
-            return self.clearance_cap
-        self.n_fcl += 1
-        if n <= MAX_NARROW_PAIRS:
-            d = self.world.pairs_min_distance(self._close[:n].tolist(), self._narrow_names, self._P_all)
-        else:
-            for r in self.moving:
-                self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
-            d = self.world.clearance(groups=self._moving_names).distance
-        return max(0.0, min(d, self.clearance_cap))
+        return self.collision.clearance(self.clearance_cap, groups)
 
     def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
         parts = self.split(x)
@@ -252,24 +186,45 @@ class SceneChecker:
             })
         return out
 
+    def is_valid_batch(self, X: np.ndarray) -> np.ndarray:
+        """Validity of each state, rows of ``X`` (n, n_op): the batched :meth:`is_valid`, (n,) bool."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.offsets[-1]:
+            raise ValueError(f"X must have shape (n, {self.offsets[-1]}) (one flat state per row), got {X.shape}")
+        return np.array([self.is_valid(x) for x in X], dtype=bool)
+
     # -- motions ------------------------------------------------------------------------------
+    def motion_valid(self, x0: np.ndarray, x1: np.ndarray) -> bool:
+        """Certified validity of the straight motion x0 -> x1 (the edge check of search and simplification)."""
+        return self.motion_problem(x0, x1) is None
+
     def check_motion(self, a: np.ndarray, b: np.ndarray, *, step: float | None = None) -> bool:
         """Certified validity of the straight segment a -> b (see the module docstring); exact bool."""
         return self.motion_problem(a, b, step=step) is None
 
     def motion_problem(self, a: np.ndarray, b: np.ndarray, *, step: float | None = None,
                        max_depth: int = 12) -> str | None:
-        """None when the segment a -> b is valid, else what is wrong and where (fraction of the segment)."""
+        """None when the segment a -> b is valid, else what is wrong and where (fraction of the segment).
+
+        The states the walk will check are first raked (:func:`rake_order`: middle,
+        quarters, eighths) with fresh solves from the start's solution: a state of the
+        working mode found in collision, out of its limits or near-singular there is one the
+        walk would refuse too, so the motion is refused at once. Then the walk runs, from
+        the start, with every rule of the module docstring.
+        """
         self.n_motion_checks += 1
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         start = self.solve_all(a)
         for s in start:
             if s.problem or not s.converged:
                 return f"at 0: {s.problem}"
+        n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
+        problem = self._rake(a, b, n, start)
+        if problem is not None:
+            return problem
         walk = _SegmentWalk(self, a, b, start, max_depth)
         if walk.d <= 0.0:
             return "at 0: collision"
-        n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
         problem = bisect_walk(n, walk.step)
         if problem is not None:
             return problem
@@ -277,6 +232,26 @@ class SceneChecker:
         for nm, s, q in zip(self._moving_names, fresh, walk.x, strict=True):
             if not s.converged or not self.checkers[nm].same_branch(s.x, q):
                 return f"{nm}: the solution continued along the segment differs from a fresh solve at its end"
+        return None
+
+    def _rake(self, a: np.ndarray, b: np.ndarray, n: int, start: list[JointSolution]) -> str | None:
+        """Why a state k/n (0 < k < n, coarse to fine, at most RAKE of them) certainly fails, or None."""
+        guesses = [s.x for s in start]
+        for k in rake_order(n, RAKE):
+            t = k / n
+            x = a + t * (b - a)
+            for i, r in enumerate(self.moving):
+                part = np.ascontiguousarray(x[self.offsets[i]:self.offsets[i + 1]])
+                rc = self.checkers[r.name]
+                q, certain = rc.solve_verdict(part, guesses[i])
+                if q is None:
+                    if certain:
+                        return f"at {t:.4f} of the segment: {r.name}: {rc.solve(part, guesses[i]).problem}"
+                    break  # not solved in the working mode from this guess: the walk will tell
+                self._pose_rows(r.name, q)
+            else:
+                if self.collides():
+                    return f"at {t:.4f} of the segment: collision"
         return None
 
     def operational_step(self) -> float:
@@ -311,7 +286,7 @@ class _SegmentWalk:
         """Clearance bound with the moving robots' shapes at ``poses`` (written into the checker's buffer)."""
         c = self.checker
         for nm, P in zip(self.names, poses, strict=True):
-            c._P[c._rows[nm]] = P
+            c.place(nm, P)
         return c.clearance_bound()
 
     def step(self, t: float, depth: int) -> str | None:
@@ -338,9 +313,7 @@ class _SegmentWalk:
             return REFINE
         d = self.clearance(poses)
         if d <= 0.0:
-            for nm, P in zip(names, poses, strict=True):
-                c.world.set_group_poses(nm, P)
-            pair = c.world.contacts(groups=names, max_pairs=1)
+            pair = c.collision.contacts(groups=names, max_pairs=1)
             return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
                 f"at {t:.4f} of the segment: collision"
         verdict = certify_step(sweep, self.d, d, depth, self.max_depth)
