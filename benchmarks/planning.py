@@ -1,13 +1,21 @@
 """Planning benchmark: success rate, planning times and validity-check throughput per shipped scene.
 
-For every shipped scene (every task planned jointly) and for the narrow passage of
-tripod-cell alone (tripod_a through its window, the other robots at their starts), plan
-with N seeds using the compiled validity checker, then with the plain-numpy checker of
-the same semantics (lambdified F and E_k, Python Newton, numpy SVDs) as the baseline, in
-the same run. Prints a table: success, median and 90th-percentile search time, the
-simplification time, validity checks per second, and where the checker's time goes.
+For every shipped scene (every task planned jointly; tripod-octet also one robot after
+another) and for the narrow passage of tripod-cell alone (tripod_a through its window, the
+other robots at their starts), plan with N seeds with each checker, in the same run:
 
-    python benchmarks/planning.py [--seeds 20] [--baseline-seeds 5] [--time 30] [--json FILE]
+- ``compiled``: compiled kinematics and compiled collisions (the default);
+- ``fcl``: compiled kinematics and the previous collision path (enclosure pre-check, fcl's
+  narrow phase), the checker before the compiled narrow phase;
+- ``numpy``: the plain-numpy kinematics of the same semantics (lambdified F and E_k, Python
+  Newton, numpy SVDs) with the fcl collision path, the baseline.
+
+Prints a table: success, median and 90th-percentile search time, the simplification time,
+the median wall time of the whole ``plan_scene`` (search, simplification, independent
+re-validation), validity checks per second, and where the checker's time goes.
+
+    python benchmarks/planning.py [--seeds 20] [--fcl-seeds 20] [--baseline-seeds 5] [--octet-seeds 5]
+                                  [--time 30] [--json FILE]
 """
 
 from __future__ import annotations
@@ -28,12 +36,19 @@ import numpy as np  # noqa: E402
 from planner import RobotChecker, SceneChecker, load_scene, plan_scene, task_vector  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-CASES = [  # (label, scene file, robots planned or None for every task)
-    ("tripod-cell: tripod_a window", "tripod-cell.toml", ["tripod_a"]),
-    ("tripod-cell: all 3 robots", "tripod-cell.toml", None),
-    ("stewart-window", "stewart-window.toml", None),
-    ("delta-pair", "delta-pair.toml", None),
+CASES = [  # (label, scene file, robots planned or None for every task, mode)
+    ("tripod-cell: tripod_a window", "tripod-cell.toml", ["tripod_a"], "joint"),
+    ("tripod-cell: all 3 robots", "tripod-cell.toml", None, "joint"),
+    ("stewart-window", "stewart-window.toml", None, "joint"),
+    ("delta-pair", "delta-pair.toml", None, "joint"),
+    ("tripod-octet: joint", "tripod-octet.toml", None, "joint"),
+    ("tripod-octet: prioritized", "tripod-octet.toml", None, "prioritized"),
 ]
+IMPLS = {  # checker -> (kinematics backend, collision path)
+    "compiled": ("compiled", "compiled"),
+    "fcl": ("compiled", "fcl"),
+    "numpy": ("numpy", "fcl"),
+}
 
 
 class Timers:
@@ -67,7 +82,8 @@ def percentile(values, q):
     return float(np.percentile(values, q)) if values else float("nan")
 
 
-def run_case(label, scene, robots, backend, seeds, time_limit):
+def run_case(label, scene, robots, mode, impl, seeds, time_limit):
+    backend, collision = IMPLS[impl]
     rows = []
     for seed in range(seeds):
         timers = Timers()
@@ -80,13 +96,15 @@ def run_case(label, scene, robots, backend, seeds, time_limit):
         timers.wrap(SceneChecker, "clearance_bound", "collision")
         try:
             t0 = time.perf_counter()
-            out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend, factor=10)
+            out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend,
+                             collision=collision, mode=mode, factor=10)
             wall = time.perf_counter() - t0
         finally:
             timers.restore()
-        checks = out.checker.n_checks if out.checker else 0
+        checks = out.checker.n_checks if out.checker else 0  # prioritized: space-time checks are not counted here
         rows.append({
             "found": out.found, "search_s": out.timings.get("planning_s", float("nan")),
+            "validation_s": out.timings.get("validation_s", float("nan")),
             "simplify_s": out.timings.get("simplify_s", 0.0), "wall_s": wall, "checks": checks,
             "is_valid_s": timers.t["is_valid"], "kinematics_s": timers.t["kinematics"],
             "singularity_s": timers.t["singularity"], "collision_s": timers.t["collision"],
@@ -97,20 +115,24 @@ def run_case(label, scene, robots, backend, seeds, time_limit):
     tot = sum(r["kinematics_s"] + r["collision_s"] for r in rows) or float("nan")
     sing = sum(r["singularity_s"] for r in rows)
     return {
-        "case": label, "backend": backend, "seeds": seeds, "success": len(found),
+        "case": label, "backend": impl, "seeds": seeds, "success": len(found),
+        "wall_median_s": statistics.median([r["wall_s"] for r in found]) if found else float("nan"),
+        "validation_median_s": statistics.median([r["validation_s"] for r in found]) if found else float("nan"),
         "search_median_s": statistics.median(search) if search else float("nan"),
         "search_p90_s": percentile(search, 90),
         "simplify_median_s": statistics.median([r["simplify_s"] for r in found]) if found else float("nan"),
-        "checks_per_s": sum(r["checks"] for r in rows) / max(sum(r["is_valid_s"] for r in rows), 1e-12),
+        "checks_per_s": (sum(r["checks"] for r in rows) / sum(r["is_valid_s"] for r in rows)
+                         if sum(r["is_valid_s"] for r in rows) > 0 else float("nan")),
         "share_kinematics": (sum(r["kinematics_s"] for r in rows) - sing) / tot,
         "share_singularity": sing / tot,
         "share_collision": sum(r["collision_s"] for r in rows) / tot,
     }
 
 
-def single_state_us(scene, robot, backend, n=3000):
+def single_state_us(scene, robot, impl, n=3000):
     """Median-of-5 time of one state check of ``robot`` alone near its start [us]."""
-    checker = SceneChecker(scene, moving=[robot], backend=backend)
+    backend, collision = IMPLS[impl]
+    checker = SceneChecker(scene, moving=[robot], backend=backend, collision=collision)
     sr = scene.robot(robot)
     a, b = task_vector(sr, "start"), task_vector(sr, "goal")
     rng = np.random.default_rng(0)
@@ -128,49 +150,64 @@ def single_state_us(scene, robot, backend, n=3000):
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=20)
+    p.add_argument("--fcl-seeds", type=int, default=None, help="seeds of the fcl checker (default: --seeds)")
     p.add_argument("--baseline-seeds", type=int, default=5)
+    p.add_argument("--octet-seeds", type=int, default=5, help="seeds per checker of the tripod-octet cases")
     p.add_argument("--time", type=float, default=30.0, help="time limit per plan [s]")
+    p.add_argument("--cases", help="only the cases whose label contains this text")
     p.add_argument("--json", help="write the rows to this file")
     args = p.parse_args()
+    seeds = {"compiled": args.seeds, "fcl": args.seeds if args.fcl_seeds is None else args.fcl_seeds,
+             "numpy": args.baseline_seeds}
     results = []
-    for label, file, robots in CASES:
+    for label, file, robots, mode in CASES:
         path = ROOT / "scenes" / file
+        if args.cases and args.cases not in label:
+            continue
         if not path.is_file():
             print(f"skipping {label}: {path} not found")
             continue
         scene = load_scene(path)
-        for backend, seeds in (("compiled", args.seeds), ("numpy", args.baseline_seeds)):
-            if seeds <= 0:
+        for impl, n in seeds.items():
+            n = min(n, args.octet_seeds) if "octet" in label else n
+            if n <= 0 or ("octet" in label and impl == "numpy"):
                 continue
-            print(f"{label} [{backend}] x{seeds} ...", flush=True)
-            results.append(run_case(label, scene, robots, backend, seeds, args.time))
+            print(f"{label} [{impl}] x{n} ...", flush=True)
+            results.append(run_case(label, scene, robots, mode, impl, n, args.time))
     scene = load_scene(ROOT / "scenes" / "tripod-cell.toml")
-    single = {b: single_state_us(scene, "tripod_a", b, n=3000 if b == "compiled" else 300)
-              for b in ("compiled", "numpy")}
+    single = {b: single_state_us(scene, "tripod_a", b, n=3000 if b != "numpy" else 300) for b in IMPLS}
+    print_table(results, single)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"rows": results, "single_state_us": single}, indent=1))
+    return 0
+
+
+def print_table(results: list[dict], single: dict[str, float]) -> None:
     head = (f"{'case':<30} {'checker':<9} {'solved':>7} {'median s':>9} {'p90 s':>8} {'simplify s':>10} "
-            f"{'checks/s':>10} {'kin':>5} {'sing':>5} {'coll':>5}")
+            f"{'wall s':>7} {'reval s':>7} {'checks/s':>10} {'kin':>5} {'sing':>5} {'coll':>5}")
     print()
     print(head)
     print("-" * len(head))
     for r in results:
         print(f"{r['case']:<30} {r['backend']:<9} {r['success']:>3}/{r['seeds']:<3} {r['search_median_s']:>9.3f} "
-              f"{r['search_p90_s']:>8.3f} {r['simplify_median_s']:>10.3f} {r['checks_per_s']:>10.0f} "
+              f"{r['search_p90_s']:>8.3f} {r['simplify_median_s']:>10.3f} {r['wall_median_s']:>7.2f} "
+              f"{r['validation_median_s']:>7.2f} {r['checks_per_s']:>10.0f} "
               f"{r['share_kinematics']:>5.0%} {r['share_singularity']:>5.0%} {r['share_collision']:>5.0%}")
     print()
+    print("wall: the whole plan_scene (search, simplification, steps, independent re-validation); reval: the latter.")
     print("kin/sing/coll: share of the checker's time in kinematics, singularity measures and collisions")
     print("(the compiled kernels fuse the singularity measures into the inverse kinematics: counted in kin).")
-    print(f"one 3-SPS state check in tripod-cell (tripod_a alone): compiled {single['compiled']:.1f} us "
-          f"({1e6 / single['compiled']:.0f} checks/s), numpy {single['numpy']:.1f} us "
-          f"({1e6 / single['numpy']:.0f} checks/s): {single['numpy'] / single['compiled']:.1f}x")
-    for label in {r["case"] for r in results}:
-        c = next((r for r in results if r["case"] == label and r["backend"] == "compiled"), None)
-        n = next((r for r in results if r["case"] == label and r["backend"] == "numpy"), None)
-        if c and n and c["search_median_s"] == c["search_median_s"] and n["search_median_s"] > 0:
-            print(f"{label}: median search time ratio numpy/compiled = "
-                  f"{n['search_median_s'] / c['search_median_s']:.1f}x")
-    if args.json:
-        Path(args.json).write_text(json.dumps({"rows": results, "single_state_us": single}, indent=1))
-    return 0
+    print("one 3-SPS state check in tripod-cell (tripod_a alone): " + ", ".join(
+        f"{k} {v:.1f} us ({1e6 / v:.0f} checks/s)" for k, v in single.items()))
+    for label in dict.fromkeys(r["case"] for r in results):
+        by = {r["backend"]: r for r in results if r["case"] == label}
+        c = by.get("compiled")
+        if not c or not c["search_median_s"] > 0:
+            continue
+        ratios = [f"{k}/compiled = {by[k]['search_median_s'] / c['search_median_s']:.1f}x"
+                  for k in ("fcl", "numpy") if k in by and by[k]["search_median_s"] > 0]
+        if ratios:
+            print(f"{label}: median search time " + ", ".join(ratios))
 
 
 if __name__ == "__main__":

@@ -55,6 +55,7 @@ def plan_scene(
     mode: str | None = None,
     robots: list[str] | None = None,
     backend: str = "compiled",
+    collision: str = "compiled",
 ) -> PlanOutcome:
     """Plan every task of ``scene``; re-validate the path before returning it.
 
@@ -71,13 +72,15 @@ def plan_scene(
             with a task.
         backend: "compiled" (default) or "numpy", the validity checker's implementation
             (same semantics; "numpy" is the benchmark's baseline).
+        collision: "compiled" (default) or "fcl", the checker's collision path (same
+            verdicts; "fcl" is the previous path, kept as the benchmark's baseline).
         mode: "joint" (every robot together, in their compound operational space) or
             "prioritized" (:func:`plan_prioritized`: robots one after another in
             space-time); default: the scene's ``[planning] mode``.
     """
     request = SearchRequest.for_scene(scene, planner=planner, time_limit=time_limit, seed=seed, simplify=simplify,
                                       objective=objective, progress=progress, verbose=verbose)
-    candidate = search_scene(scene, request, mode=mode, robots=robots, backend=backend)
+    candidate = search_scene(scene, request, mode=mode, robots=robots, backend=backend, collision=collision)
     return certified_outcome(scene, candidate, factor=factor, progress=progress)
 
 

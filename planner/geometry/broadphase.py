@@ -33,6 +33,7 @@ The pose buffer :attr:`CompiledWorld.P` is a view into ``F``: write poses there.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 
@@ -42,7 +43,17 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .narrowphase import CAPSULE, CYLINDER, EXACT, MESH, SPHERE, compiled_shapes, core_distance, pair_gap
+from .narrowphase import (
+    CAPSULE,
+    CYLINDER,
+    EXACT,
+    MESH,
+    SPHERE,
+    compiled_shapes,
+    core_distance,
+    pair_distance,
+    pair_gap,
+)
 from .shapes import CollisionShape
 
 __all__ = ["CompiledWorld", "unowned", "world_clearance", "world_touch"]
@@ -52,11 +63,11 @@ _STACK = 64  # depth of the hierarchy traversal stack (a tree of 2^32 leaves)
 _LEAF = 2  # static shapes per leaf of the hierarchy
 
 # Header of I: counts, then the offsets of the segments of F and of I.
-_N, _G, _NS, _NN, _NQ, _NM, _NMESH = range(7)
-_F_SEGMENTS = ("P", "Z", "O", "B", "NB", "GB", "S")
+_N, _G, _NS, _NN, _NQ, _NM, _NMESH, _NOWN = range(8)
+_F_SEGMENTS = ("P", "Z", "O", "B", "NB", "GB", "S", "SG")
 _I_SEGMENTS = ("K", "GROUP", "OWNER", "MSTART", "MEMBERS", "SSTART", "SELF", "STATIC", "LEFT", "RIGHT",
-               "FIRST", "COUNT", "ACTIVE", "STACK", "MESH", "MESHN")
-_F0 = 8
+               "FIRST", "COUNT", "ACTIVE", "STACK", "MESH", "MESHN", "GOWNER", "OWNED")
+_F0 = 9
 _I0 = _F0 + len(_F_SEGMENTS)
 _HEADER = _I0 + len(_I_SEGMENTS)
 
@@ -78,7 +89,7 @@ def unowned(a):
 @numba.njit(cache=True, inline="always")
 def _views(F, I):
     """The typed views of the world's segments (see the module docstring)."""
-    n, g, ns, nn, nq, nm, nmesh = I[_N], I[_G], I[_NS], I[_NN], I[_NQ], I[_NM], I[_NMESH]
+    n, g, ns, nn, nq, nm, nmesh, nown = I[_N], I[_G], I[_NS], I[_NN], I[_NQ], I[_NM], I[_NMESH], I[_NOWN]
     f, i = I[_F0:_I0], I[_I0:_HEADER]
     P = F[f[0]:f[0] + 16 * n].reshape((n, 4, 4))
     Z = F[f[1]:f[1] + 3 * n].reshape((n, 3))
@@ -87,6 +98,7 @@ def _views(F, I):
     NB = F[f[4]:f[4] + 6 * nn].reshape((nn, 6))
     GB = F[f[5]:f[5] + 6 * g].reshape((g, 6))
     S = F[f[6]:f[6] + 12].reshape((4, 3))
+    SG = F[f[7]:f[7] + g]
     K, GROUP, OWNER = I[i[0]:i[0] + n], I[i[1]:i[1] + n], I[i[2]:i[2] + n]
     MSTART, MEMBERS = I[i[3]:i[3] + g + 1], I[i[4]:i[4] + nm]
     SSTART, SELF = I[i[5]:i[5] + g + 1], I[i[6]:i[6] + 2 * nq].reshape((nq, 2))
@@ -94,8 +106,9 @@ def _views(F, I):
     LEFT, RIGHT, FIRST, COUNT = I[i[8]:i[8] + nn], I[i[9]:i[9] + nn], I[i[10]:i[10] + nn], I[i[11]:i[11] + nn]
     ACTIVE, STACK = I[i[12]:i[12] + g], I[i[13]:i[13] + _STACK]
     MESH_OUT, MESHN = I[i[14]:i[14] + 2 * nmesh].reshape((nmesh, 2)), I[i[15]:i[15] + 1]
+    GOWNER, OWNED = I[i[16]:i[16] + g], I[i[17]:i[17] + nown]
     return (P, Z, O, B, NB, GB, S, K, GROUP, OWNER, MSTART, MEMBERS, SSTART, SELF, STATIC, LEFT, RIGHT, FIRST,
-            COUNT, ACTIVE, STACK, MESH_OUT, MESHN)
+            COUNT, ACTIVE, STACK, MESH_OUT, MESHN, SG, GOWNER, OWNED)
 
 
 # ---------------------------------------------------------------------------- boxes
@@ -180,28 +193,29 @@ def _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN):
     return bound + 1.0
 
 
+@numba.njit(cache=True, inline="always")
+def _done(best, bound, first_contact):
+    """Whether a query can stop: a contact, or (yes/no query) a pair within the bound."""
+    return best <= 0.0 or (first_contact and best <= bound)
+
+
 @numba.njit(cache=True)
-def scene_gap(P, Z, O, B, NB, GB, S, K, OWNER, MSTART, MEMBERS, SSTART, SELF, STATIC, LEFT, RIGHT, FIRST, COUNT,
-              ACTIVE, STACK, MESH_OUT, MESHN, bound, rel, first_contact):
-    """Smallest gap over the checked pairs of the active groups, capped at ``bound`` + 1 (see the module docstring).
+def _against_static(v, bound, rel, first_contact, best):
+    """Moving shapes against static shapes of other owners, down the hierarchy (module docstring, step 2).
 
-    Args:
-        P ... MESHN: the world's views (:func:`world_touch` makes them).
-        bound: Pairs whose boxes stay farther than this [m] are skipped; gaps above it
-            may be returned as any larger value.
-        rel: Relative accuracy of the narrow phase's distances.
-        first_contact: Stop at the first pair within ``bound`` (a yes/no query).
-
-    Returns:
-        The smallest gap found, or ``bound`` + 1 when no pair comes within ``bound``;
-        MESHN[0] mesh pairs whose boxes come within ``bound`` are in MESH_OUT.
+    A group is traversed when it is active, or, when only some groups are, for the static
+    shapes owned by an active group (a base plate belongs to its robot's group).
     """
-    MESHN[0] = 0
-    best = bound + 1.0
-    _group_boxes(K, Z, O, P, B, GB, MSTART, MEMBERS)
-    n_groups = GB.shape[0]
-    for g in range(n_groups):  # against the static shapes
-        if ACTIVE[g] == 0 or NB.shape[0] == 0:
+    P, Z, O, B, NB, GB, S, K, _, OWNER, MSTART, MEMBERS = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], \
+        v[9], v[10], v[11]
+    STATIC, LEFT, RIGHT, FIRST, COUNT, ACTIVE, STACK, MESH_OUT, MESHN, OWNED = v[14], v[15], v[16], v[17], v[18], \
+        v[19], v[20], v[21], v[22], v[25]
+    partial = False
+    for g in range(ACTIVE.shape[0]):
+        partial = partial or ACTIVE[g] == 0
+    for g in range(GB.shape[0]):
+        active = ACTIVE[g] == 1
+        if NB.shape[0] == 0 or not (active or partial):
             continue
         top = 0
         STACK[0] = 0
@@ -216,13 +230,25 @@ def scene_gap(P, Z, O, B, NB, GB, S, K, OWNER, MSTART, MEMBERS, SSTART, SELF, ST
                 continue
             for q in range(FIRST[node], FIRST[node] + COUNT[node]):
                 s = STATIC[q]
+                owner = OWNER[s]
+                if not active and (owner < 0 or OWNED[owner] == 0):
+                    continue
                 for p in range(MSTART[g], MSTART[g + 1]):
                     i = MEMBERS[p]
-                    if OWNER[s] != OWNER[i] and _boxes_meet(B, i, B, s, bound):
+                    if owner != OWNER[i] and _boxes_meet(B, i, B, s, bound):
                         best = min(best, _pair(K, Z, O, P, S, i, s, bound, rel, MESH_OUT, MESHN))
-                        if best <= bound and (first_contact or best <= 0.0):
+                        if _done(best, bound, first_contact):
                             return best
-    for g in range(n_groups):  # pairs of groups
+    return best
+
+
+@numba.njit(cache=True)
+def _between_groups(v, bound, rel, first_contact, best):
+    """Pairs of groups whose boxes meet, one of them active (module docstring, step 3)."""
+    P, Z, O, B, GB, S, K, MSTART, MEMBERS, ACTIVE, MESH_OUT, MESHN = v[0], v[1], v[2], v[3], v[5], v[6], v[7], \
+        v[10], v[11], v[19], v[21], v[22]
+    n_groups = GB.shape[0]
+    for g in range(n_groups):
         for h in range(g + 1, n_groups):
             if (ACTIVE[g] == 0 and ACTIVE[h] == 0) or not _boxes_meet(GB, g, GB, h, bound):
                 continue
@@ -234,18 +260,53 @@ def scene_gap(P, Z, O, B, NB, GB, S, K, OWNER, MSTART, MEMBERS, SSTART, SELF, ST
                     j = MEMBERS[r]
                     if _boxes_meet(B, i, B, j, bound):
                         best = min(best, _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN))
-                        if best <= bound and (first_contact or best <= 0.0):
+                        if _done(best, bound, first_contact):
                             return best
-    for g in range(n_groups):  # each group's own pairs
+    return best
+
+
+@numba.njit(cache=True)
+def _own_pairs(v, bound, rel, first_contact, best):
+    """Each active group's own checked pairs, and its static shapes' gap to the others' (steps 4 and 0)."""
+    P, Z, O, B, S, K, SSTART, SELF, ACTIVE, MESH_OUT, MESHN, SG = v[0], v[1], v[2], v[3], v[6], v[7], v[12], \
+        v[13], v[19], v[21], v[22], v[23]
+    for g in range(ACTIVE.shape[0]):
         if ACTIVE[g] == 0:
             continue
+        best = min(best, SG[g])
         for q in range(SSTART[g], SSTART[g + 1]):
             i, j = SELF[q, 0], SELF[q, 1]
             if _boxes_meet(B, i, B, j, bound):
                 best = min(best, _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN))
-                if best <= bound and (first_contact or best <= 0.0):
+                if _done(best, bound, first_contact):
                     return best
     return best
+
+
+@numba.njit(cache=True)
+def scene_gap(v, bound, rel, first_contact):
+    """Smallest gap over the checked pairs of the active groups, capped at ``bound`` + 1 (see the module docstring).
+
+    Args:
+        v: The world's views (:func:`world_touch` makes them from F and I).
+        bound: Pairs whose boxes stay farther than this [m] are skipped; gaps above it
+            may be returned as any larger value.
+        rel: Relative accuracy of the narrow phase's distances.
+        first_contact: Stop at the first pair within ``bound`` (a yes/no query).
+
+    Returns:
+        The smallest gap found, or ``bound`` + 1 when no pair comes within ``bound``;
+        the mesh pairs whose boxes come within ``bound`` are in the mesh segment.
+    """
+    v[22][0] = 0
+    _group_boxes(v[7], v[1], v[2], v[0], v[3], v[5], v[10], v[11])
+    best = _own_pairs(v, bound, rel, first_contact, bound + 1.0)
+    if _done(best, bound, first_contact):
+        return best
+    best = _against_static(v, bound, rel, first_contact, best)
+    if _done(best, bound, first_contact):
+        return best
+    return _between_groups(v, bound, rel, first_contact, best)
 
 
 @numba.njit(cache=True)
@@ -262,8 +323,7 @@ def world_touch(F, I, margin):
         enough that fcl must decide.
     """
     v = _views(unowned(F), unowned(I))
-    gap = scene_gap(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[9], v[10], v[11], v[12], v[13], v[14], v[15],
-                    v[16], v[17], v[18], v[19], v[20], v[21], v[22], margin, EXACT, True)
+    gap = scene_gap(v, margin, EXACT, True)
     if gap <= margin:
         return 1
     return -v[22][0]
@@ -285,8 +345,7 @@ def world_clearance(F, I, cap, rel):
         :func:`world_touch` (their count is in the world's mesh counter).
     """
     v = _views(unowned(F), unowned(I))
-    gap = scene_gap(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[9], v[10], v[11], v[12], v[13], v[14], v[15],
-                    v[16], v[17], v[18], v[19], v[20], v[21], v[22], cap, rel, False)
+    gap = scene_gap(v, cap, rel, False)
     return min(gap, cap)
 
 
@@ -296,9 +355,10 @@ class CompiledWorld:
     Args:
         shapes: Every shape, in row order (the rows of :attr:`P`).
         group: Per shape, its moving group (0 .. n_groups - 1), or -1 for a static shape.
-        owner: Per shape, an owner id (e.g. the scene robot; -1 for obstacles): a group is
-            never checked by the broad phase against static shapes of its own owner (list
-            those pairs in ``self_pairs``).
+        owner: Per shape, an owner id >= 0 (the scene robot), or -1 (obstacles). A group's
+            shapes all have its owner; static shapes with that owner (a base plate) belong
+            to the group too: they are checked against every shape of other owners, static
+            ones included (once, by :meth:`freeze_static`), as fcl checks a robot's group.
         self_pairs: Per group, the checked pairs (i, j) of its own: among its shapes, and
             its shapes against static shapes of the same owner.
         max_mesh_pairs: Room for mesh pairs handed back per query (more are counted).
@@ -312,16 +372,19 @@ class CompiledWorld:
         n = len(shapes)
         self.names = tuple(s.name for s in shapes)
         self.group = np.asarray(group, dtype=np.int64).reshape(n)
+        self.owner = np.asarray(owner, dtype=np.int64).reshape(n)
         self.n_groups = len(self_pairs)
         kinds, sizes, offsets = compiled_shapes(list(shapes))
         members = [np.flatnonzero(self.group == g) for g in range(self.n_groups)]
+        group_owner = [int(self.owner[m[0]]) if len(m) else -1 for m in members]
         static = np.flatnonzero(self.group < 0)
         pairs = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in self_pairs]
         counts = (n, self.n_groups, len(static), max(2 * len(static) - 1, 0), sum(len(p) for p in pairs),
-                  sum(len(m) for m in members), max_mesh_pairs)
-        f_sizes = (16 * n, 3 * n, 3 * n, 6 * n, 6 * counts[_NN], 6 * self.n_groups, 12)
-        i_sizes = (n, n, n, self.n_groups + 1, counts[_NM], self.n_groups + 1, 2 * counts[_NQ], counts[_NS],
-                   counts[_NN], counts[_NN], counts[_NN], counts[_NN], self.n_groups, _STACK, 2 * max_mesh_pairs, 1)
+                  sum(len(m) for m in members), max_mesh_pairs, int(self.owner.max(initial=-1)) + 1)
+        g = self.n_groups
+        f_sizes = (16 * n, 3 * n, 3 * n, 6 * n, 6 * counts[_NN], 6 * g, 12, g)
+        i_sizes = (n, n, n, g + 1, counts[_NM], g + 1, 2 * counts[_NQ], counts[_NS], counts[_NN], counts[_NN],
+                   counts[_NN], counts[_NN], g, _STACK, 2 * max_mesh_pairs, 1, g, counts[_NOWN])
         self.F = np.zeros(sum(f_sizes))
         self.I = np.zeros(_HEADER + sum(i_sizes), dtype=np.int64)
         self.I[:len(counts)] = counts
@@ -336,14 +399,17 @@ class CompiledWorld:
         self._fv("O", (n, 3))[:] = offsets
         self._iv("K", (n,))[:] = kinds
         self._iv("GROUP", (n,))[:] = self.group
-        self._iv("OWNER", (n,))[:] = np.asarray(owner, dtype=np.int64).reshape(n)
-        self._iv("MSTART", (self.n_groups + 1,))[:] = np.cumsum([0] + [len(m) for m in members])
+        self._iv("OWNER", (n,))[:] = self.owner
+        self._iv("MSTART", (g + 1,))[:] = np.cumsum([0] + [len(m) for m in members])
         if members:
             self._iv("MEMBERS", (counts[_NM],))[:] = np.concatenate(members)
-        self._iv("SSTART", (self.n_groups + 1,))[:] = np.cumsum([0] + [len(p) for p in pairs])
+        self._iv("SSTART", (g + 1,))[:] = np.cumsum([0] + [len(p) for p in pairs])
         if counts[_NQ]:
             self._iv("SELF", (counts[_NQ], 2))[:] = np.concatenate(pairs)
+        self._iv("GOWNER", (g,))[:] = group_owner
         self._static = static
+        self.static_mesh_pairs: list[tuple[int, int, int]] = []
+        """(group, own static row, other static row) pairs with a mesh, for fcl (see :meth:`freeze_static`)."""
         self.set_active(None)
         self.frozen = False
 
@@ -356,7 +422,12 @@ class CompiledWorld:
         return self.I[self._i[name]:self._i[name] + size].reshape(shape)
 
     def freeze_static(self) -> None:
-        """Box the static shapes at their poses in :attr:`P` and build their hierarchy (once they are posed)."""
+        """Box the static shapes at their poses in :attr:`P`, build their hierarchy, measure the static gaps.
+
+        Call once the static shapes are posed. A group's static gap is the smallest exact
+        distance from its own static shapes to the static shapes of other owners (pairs
+        with a mesh are left in :attr:`static_mesh_pairs`: see :meth:`lower_static_gap`).
+        """
         n = len(self.names)
         B = self._fv("B", (n, 6))
         kinds, sizes, offsets = self._iv("K", (n,)), self._fv("Z", (n, 3)), self._fv("O", (n, 3))
@@ -370,17 +441,36 @@ class CompiledWorld:
         for name, column in (("LEFT", nodes.left), ("RIGHT", nodes.right), ("FIRST", nodes.first),
                              ("COUNT", nodes.count)):
             self._iv(name, (nn,))[:] = column
+        gaps = self._fv("SG", (self.n_groups,))
+        gaps[:] = math.inf
+        self.static_mesh_pairs = []
+        for g, owner in enumerate(self._iv("GOWNER", (self.n_groups,))):
+            own = [int(i) for i in static if self.owner[i] == owner]
+            others = [int(j) for j in static if self.owner[j] != owner]
+            for i, j in itertools.product(own, others):
+                if MESH in (kinds[i], kinds[j]):
+                    self.static_mesh_pairs.append((g, i, j))
+                else:
+                    gaps[g] = min(gaps[g], self.distance(i, j))
         self.frozen = True
+
+    def lower_static_gap(self, group: int, distance: float) -> None:
+        """Lower group ``group``'s static gap to ``distance`` [m] (fcl's measure of a static mesh pair)."""
+        gaps = self._fv("SG", (self.n_groups,))
+        gaps[group] = min(gaps[group], distance)
 
     def set_active(self, groups: Iterable[int] | None) -> None:
         """Check only the pairs involving these groups from now on (``None``: every group)."""
         active = self._iv("ACTIVE", (self.n_groups,))
-        if groups is None:
-            active[:] = 1
-            return
-        active[:] = 0
-        for g in groups:
-            active[g] = 1
+        owned = self._iv("OWNED", (int(self.I[_NOWN]),))
+        active[:] = 1 if groups is None else 0
+        if groups is not None:
+            for g in groups:
+                active[g] = 1
+        owned[:] = 0
+        for g, owner in enumerate(self._iv("GOWNER", (self.n_groups,))):
+            if owner >= 0:
+                owned[owner] = active[g]
 
     def touch(self, margin: float = 0.0) -> int:
         """:func:`world_touch` on this world."""
@@ -389,6 +479,15 @@ class CompiledWorld:
     def clearance(self, cap: float, rel: float = 1e-6) -> float:
         """:func:`world_clearance` on this world."""
         return world_clearance(self.F, self.I, cap, rel)
+
+    def distance(self, i: int, j: int) -> float:
+        """Exact signed distance of primitive rows i and j at their poses in :attr:`P` (minus the depth: overlap)."""
+        n = len(self.names)
+        kinds = self._iv("K", (n,))
+        if MESH in (kinds[i], kinds[j]):
+            raise ValueError(f"{self.names[i]!r} - {self.names[j]!r}: mesh pairs are measured by fcl")
+        return float(pair_distance(kinds, self._fv("Z", (n, 3)), self._fv("O", (n, 3)), self.P, i, j, math.inf,
+                                   True, EXACT))
 
     def mesh_pairs(self) -> np.ndarray:
         """The mesh pairs (row indices, (k, 2)) the last query handed back, or raise if they did not fit."""

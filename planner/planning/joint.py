@@ -21,7 +21,7 @@ from .tasks import SPEED, STEP, SearchRequest, diagnose_tasks, scene_spaces, tas
 
 
 def search_joint(scene: Scene, request: SearchRequest, *, robots: list[str] | None = None,
-                 backend: str = "compiled") -> PlanCandidate:
+                 backend: str = "compiled", collision: str = "compiled") -> PlanCandidate:
     """Search a path for every task of ``scene`` together (not yet re-validated).
 
     Args:
@@ -31,12 +31,13 @@ def search_joint(scene: Scene, request: SearchRequest, *, robots: list[str] | No
             task's start (or reference when they have no task). Default: every robot
             with a task.
         backend: "compiled" (default) or "numpy", the validity checker's implementation.
+        collision: "compiled" (default) or "fcl", the validity checker's collision path.
     """
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     if robots is not None:
         _check_robots(scene, robots)
-    checker = SceneChecker(scene, moving=robots, backend=backend)
+    checker = SceneChecker(scene, moving=robots, backend=backend, collision=collision)
     timings["setup_s"] = time.perf_counter() - t0
     moving = checker.moving
     if not moving:

@@ -163,7 +163,8 @@ def _retime(st: SpaceTimeChecker, ys: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-def search_prioritized(scene: Scene, request: SearchRequest, *, order: Sequence[str] | None = None) -> PlanCandidate:
+def search_prioritized(scene: Scene, request: SearchRequest, *, order: Sequence[str] | None = None,
+                       collision: str = "compiled") -> PlanCandidate:
     """Search the tasks of ``scene`` one robot after another in space-time (not yet re-validated).
 
     Args:
@@ -172,6 +173,7 @@ def search_prioritized(scene: Scene, request: SearchRequest, *, order: Sequence[
             the objective must be "length" (the margin objective is a joint-mode feature).
         order: names of the robots with a task, in planning order (default: scene order);
             every robot with a task must appear once.
+        collision: "compiled" (default) or "fcl", the validity checker's collision path.
     """
     if request.objective != "length":
         raise PlannerError(f"objective {request.objective!r} is not available in prioritized mode; accepted: length")
@@ -180,7 +182,7 @@ def search_prioritized(scene: Scene, request: SearchRequest, *, order: Sequence[
                            "followed backwards in time; choose RRTConnect, RRT, RRTstar, BITstar or KPIECE1")
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    checker = SceneChecker(scene)
+    checker = SceneChecker(scene, collision=collision)
     timings["setup_s"] = time.perf_counter() - t0
     tasked = checker.moving
     if not tasked:

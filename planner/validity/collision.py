@@ -109,6 +109,9 @@ class SceneCollision:
         """Take the static shapes' poses as final (call once every robot is posed)."""
         if self.compiled is not None:
             self.compiled.freeze_static()
+            for group, i, j in self.compiled.static_mesh_pairs:  # once: a base plate near a mesh obstacle
+                self.compiled.lower_static_gap(group, self.world.pairs_min_distance([(i, j)], self.row_names,
+                                                                                    self.compiled.P))
         else:
             self._enclosures = _Enclosures(self)
 
