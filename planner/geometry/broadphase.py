@@ -407,6 +407,8 @@ class CompiledWorld:
         if counts[_NQ]:
             self._iv("SELF", (counts[_NQ], 2))[:] = np.concatenate(pairs)
         self._iv("GOWNER", (g,))[:] = group_owner
+        self._mesh_count = self._iv("MESHN", (1,))
+        self._mesh_out = self._iv("MESH", (max_mesh_pairs, 2))
         self._static = static
         self.static_mesh_pairs: list[tuple[int, int, int]] = []
         """(group, own static row, other static row) pairs with a mesh, for fcl (see :meth:`freeze_static`)."""
@@ -489,13 +491,16 @@ class CompiledWorld:
         return float(pair_distance(kinds, self._fv("Z", (n, 3)), self._fv("O", (n, 3)), self.P, i, j, math.inf,
                                    True, EXACT))
 
+    def mesh_count(self) -> int:
+        """How many mesh pairs the last query handed back."""
+        return int(self._mesh_count[0])
+
     def mesh_pairs(self) -> np.ndarray:
         """The mesh pairs (row indices, (k, 2)) the last query handed back, or raise if they did not fit."""
-        k = int(self.I[self._i["MESHN"]])
-        out = self._iv("MESH", (int(self.I[_NMESH]), 2))
-        if k > len(out):
-            raise OverflowError(f"{k} mesh pairs are close, more than the {len(out)} a query can hand back")
-        return out[:k]
+        k = self.mesh_count()
+        if k > len(self._mesh_out):
+            raise OverflowError(f"{k} mesh pairs are close, more than the {len(self._mesh_out)} a query can hand back")
+        return self._mesh_out[:k]
 
 
 def _offsets(start: int, sizes: Sequence[int]) -> list[int]:

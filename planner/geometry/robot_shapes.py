@@ -63,7 +63,9 @@ class RobotGeometry:
             sh = ls.shape
             if sh.kind is ShapeKind.SPHERE:
                 out.append(sh.size[0])
-            elif sh.kind in (ShapeKind.CYLINDER, ShapeKind.CAPSULE):
+            elif sh.kind is ShapeKind.CYLINDER:  # its rim's farthest points
+                out.append(float(np.hypot(0.5 * sh.size[1], sh.size[0])))
+            elif sh.kind is ShapeKind.CAPSULE:
                 out.append(0.5 * sh.size[1] + sh.size[0])
             elif sh.kind is ShapeKind.BOX:
                 out.append(0.5 * float(np.linalg.norm(sh.size)))

@@ -107,13 +107,17 @@ class SpaceTimeChecker:
         return {p.name: self.checker.shape_poses(p.name, p.q_at(t))
                 for p in self.earlier if not only_moving or t < p.end}
 
-    def pose_earlier(self, t: float) -> None:
-        """Pose every earlier robot at time t in the checker's pose buffer (skipping unchanged ones)."""
+    def pose_earlier(self, t: float, known: dict[str, np.ndarray] | None = None) -> None:
+        """Pose every earlier robot at time t in the checker's pose buffer (skipping unchanged ones).
+
+        ``known``: poses at t already computed for some of them.
+        """
         for p in self.earlier:
             last = self._posed_at.get(p.name)
             if last is not None and (last == t or (last >= p.end and t >= p.end)):
                 continue
-            self.checker.place(p.name, self.checker.shape_poses(p.name, p.q_at(t)))
+            poses = known.get(p.name) if known else None
+            self.checker.place(p.name, poses if poses is not None else self.checker.shape_poses(p.name, p.q_at(t)))
             self._posed_at[p.name] = t
 
     def collides(self, t: float, poses: np.ndarray) -> bool:
@@ -122,12 +126,13 @@ class SpaceTimeChecker:
         self.checker.place(self.name, poses)
         return self.checker.collides(self.groups)
 
-    def clearance(self, t: float, poses: np.ndarray) -> float:
+    def clearance(self, t: float, poses: np.ndarray, known: dict[str, np.ndarray] | None = None) -> float:
         """Lower bound of robot k's clearance to everything (0: contact), with the earlier robots at time t.
 
         Capped at the checker's ``clearance_cap``: farther shapes cannot matter to a motion step.
+        ``known`` as for :meth:`pose_earlier`.
         """
-        self.pose_earlier(t)
+        self.pose_earlier(t, known)
         self.checker.place(self.name, poses)
         return self.checker.clearance_bound(self.groups)
 
@@ -147,10 +152,10 @@ class SpaceTimeChecker:
         """Validity of the state y (OMPL's validity callback); exact bool."""
         self.n_checks += 1
         x, t = self.split(y)
-        s = self.rc.solve(x)
-        if s.problem or not s.converged:
+        q = self.rc.solve_fast(np.ascontiguousarray(x))
+        if q is None:
             return False
-        return not self.collides(t, self.checker.shape_poses(self.name, s.x))
+        return not self.collides(t, self.checker.shape_poses(self.name, q))
 
     # -- motions ------------------------------------------------------------------------------
     def check_motion(self, y0: np.ndarray, y1: np.ndarray) -> bool:
@@ -181,7 +186,7 @@ class SpaceTimeChecker:
             return problem
         if not walk.still:
             fresh = self.rc.solve(x1)
-            if not fresh.converged or not self.rc.same_branch(fresh.x, walk.prev.x):
+            if not fresh.converged or not self.rc.same_branch(fresh.x, walk.prev_x):
                 return "the solution continued along the motion differs from a fresh solve at its end"
         return None
 
@@ -193,7 +198,7 @@ class _SpaceTimeWalk:
                  start: JointSolution, *, still: bool, max_depth: int) -> None:
         self.st, self.x0, self.x1, self.t0, self.t1 = st, x0, x1, t0, t1
         self.start, self.still, self.max_depth = start, still, max_depth
-        self.prev = start
+        self.prev_x, self.prev_signs = start.x, start.det_signs
         self.prev_k = st.checker.shape_poses(st.name, start.x)
         self.prev_e = st.earlier_poses(t0, only_moving=True)
         self.d = st.clearance(t0, self.prev_k)
@@ -203,20 +208,21 @@ class _SpaceTimeWalk:
         st = self.st
         t = self.t0 + f * (self.t1 - self.t0)
         if self.still:
-            s, poses_k = self.start, self.prev_k
+            q, signs, poses_k = self.start.x, self.start.det_signs, self.prev_k
         else:
-            s = st.rc.solve(self.x0 + f * (self.x1 - self.x0), self.prev.x)
-            if s.problem or not s.converged:
-                return f"at {f:.4f} of the motion (t = {t:.4g} s): {s.problem}"
-            if any(a and b and a != b for a, b in zip(self.prev.det_signs, s.det_signs, strict=True)):
+            x = np.ascontiguousarray(self.x0 + f * (self.x1 - self.x0))
+            q, signs = st.rc.solve_step(x, self.prev_x)
+            if q is None:  # ask the full solver what is wrong, for the message
+                return f"at {f:.4f} of the motion (t = {t:.4g} s): {st.rc.solve(x, self.prev_x).problem}"
+            if any(a and b and a != b for a, b in zip(self.prev_signs, signs, strict=True)):
                 return f"at {f:.4f} of the motion: det A or det B changes sign: a singularity is crossed"
-            poses_k = st.checker.shape_poses(st.name, s.x)
+            poses_k = st.checker.shape_poses(st.name, q)
         poses_e = {p.name: st.checker.shape_poses(p.name, p.q_at(t)) for p in st.earlier if p.name in self.prev_e}
         own = 0.0 if self.still else sweep_bound(self.prev_k, poses_k, st.radii[st.name])
         others = max([sweep_bound(self.prev_e[name], P, st.radii[name]) for name, P in poses_e.items()], default=0.0)
         if max(own, others) > st.checker.sweep_step and depth < self.max_depth:
             return REFINE
-        d = st.clearance(t, poses_k)
+        d = st.clearance(t, poses_k, poses_e)
         if d <= 0.0:
             pair = st.checker.collision.contacts(st.groups, max_pairs=1)
             what = f"collision {pair[0][0]} - {pair[0][1]}" if pair else "collision"
@@ -226,6 +232,6 @@ class _SpaceTimeWalk:
             return REFINE
         if verdict is not None:
             return f"at {f:.4f} of the motion (t = {t:.4g} s): {verdict}"
-        self.prev, self.prev_k, self.d = s, poses_k, d
+        self.prev_x, self.prev_signs, self.prev_k, self.d = q, signs, poses_k, d
         self.prev_e = {name: P for name, P in poses_e.items() if t < st.ends[name]}
         return None

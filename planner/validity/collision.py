@@ -19,7 +19,7 @@ from collections.abc import Collection
 import numpy as np
 
 from ..geometry import CollisionWorld, RobotGeometry, obstacle_shape
-from ..geometry.broadphase import CompiledWorld
+from ..geometry.broadphase import CompiledWorld, world_clearance, world_touch
 from ..geometry.enclosures import capsule_segments, close_pairs, enclosure, obstacle_box
 from ..scene import Scene, SceneRobot
 
@@ -72,6 +72,7 @@ class SceneCollision:
         self._active: tuple[str, ...] | None = None
         if collision == "compiled":
             self.compiled: CompiledWorld | None = self._compiled_world(geometry, allowed)
+            self._F, self._I = self.compiled.F, self.compiled.I
             self.P = self.compiled.P[:len(self.shapes)]
             for k, (_, T) in enumerate(self.obstacles):
                 self.compiled.P[len(self.shapes) + k] = T
@@ -126,8 +127,9 @@ class SceneCollision:
         """Whether a checked pair (of ``groups``: moving robot names; ``None``: all) is within ``margin`` [m]."""
         if self.compiled is None:
             return self._enclosures.touches(groups)
-        self._activate(groups)
-        verdict = self.compiled.touch(margin)
+        if groups is not None or self._active is not None:
+            self._activate(groups)
+        verdict = world_touch(self._F, self._I, margin)
         if verdict >= 0:
             return verdict == 1
         self.n_fcl += 1
@@ -140,12 +142,13 @@ class SceneCollision:
         """Lower bound of the checked pairs' smallest distance, capped at ``cap`` [m]; 0 on contact."""
         if self.compiled is None:
             return self._enclosures.clearance(cap, groups)
-        self._activate(groups)
-        d = self.compiled.clearance(cap, CLEARANCE_ACCURACY)
-        meshes = self.compiled.mesh_pairs()
-        if len(meshes) and d > 0.0:
+        if groups is not None or self._active is not None:
+            self._activate(groups)
+        d = world_clearance(self._F, self._I, cap, CLEARANCE_ACCURACY)
+        if d > 0.0 and self.compiled.mesh_count():
             self.n_fcl += 1
-            d = min(d, self.world.pairs_min_distance(meshes.tolist(), self.row_names, self.compiled.P))
+            d = min(d, self.world.pairs_min_distance(self.compiled.mesh_pairs().tolist(), self.row_names,
+                                                     self.compiled.P))
         return max(0.0, min(d, cap))
 
     def sync_fcl(self, names: Collection[str] | None = None) -> None:

@@ -88,16 +88,17 @@ def rake_order(n: int, limit: int | None = None) -> list[int]:
 def sweep_bound(P0: np.ndarray, P1: np.ndarray, radii: np.ndarray) -> float:
     """Upper bound of how far any point of any shape moved between poses P0 and P1 [scene unit].
 
-    A point at distance <= rho from a shape's centre moves by at most
-    |dt| + rho * |dR|_2, and |dR|_2 <= |dR|_F.
+    A point at distance <= rho from a shape's centre moves by at most |dt| + rho |R1 - R0|_2,
+    and for rotations |R1 - R0|_2 = 2 sin(theta / 2) = sqrt(3 - trace(R0^T R1)), theta the
+    angle of the relative rotation.
     """
     worst = 0.0
     for i in range(P0.shape[0]):
         dt = 0.0
-        dr = 0.0
+        trace = 0.0
         for a in range(3):
             dt += (P1[i, a, 3] - P0[i, a, 3]) ** 2
             for b in range(3):
-                dr += (P1[i, a, b] - P0[i, a, b]) ** 2
-        worst = max(worst, math.sqrt(dt) + radii[i] * math.sqrt(dr))
+                trace += P0[i, a, b] * P1[i, a, b]
+        worst = max(worst, math.sqrt(dt) + radii[i] * math.sqrt(max(3.0 - trace, 0.0)))
     return worst

@@ -80,6 +80,8 @@ class SceneChecker:
         self.offsets = np.cumsum([0, *self.dims])
         self.n_checks = 0
         self.n_motion_checks = 0
+        self.n_motion_states = 0
+        """States solved by motion checks (raked and walked, refinements included)."""
 
     @property
     def n_fcl(self) -> int:
@@ -225,7 +227,7 @@ class SceneChecker:
         walk = _SegmentWalk(self, a, b, start, max_depth)
         if walk.d <= 0.0:
             return "at 0: collision"
-        problem = bisect_walk(n, walk.step)
+        problem = bisect_walk(walk.steps(n), walk.step)
         if problem is not None:
             return problem
         fresh = self.solve_all(b)
@@ -238,6 +240,7 @@ class SceneChecker:
         """Why a state k/n (0 < k < n, coarse to fine, at most RAKE of them) certainly fails, or None."""
         guesses = [s.x for s in start]
         for k in rake_order(n, RAKE):
+            self.n_motion_states += 1
             t = k / n
             x = a + t * (b - a)
             for i, r in enumerate(self.moving):
@@ -271,7 +274,11 @@ class SceneChecker:
 
 
 class _SegmentWalk:
-    """The last accepted state of a walk along a -> b (joints, signs, shape poses, clearance) and its step check."""
+    """The last accepted state of a walk along a -> b (joints, signs, shape poses, clearance) and its step check.
+
+    Each state is posed straight into the checker's buffer (where the clearance is
+    measured); the accepted state's poses are kept for the next sweep bound.
+    """
 
     def __init__(self, checker: SceneChecker, a: np.ndarray, b: np.ndarray, start: list[JointSolution],
                  max_depth: int) -> None:
@@ -279,19 +286,28 @@ class _SegmentWalk:
         self.names = checker._moving_names
         self.x = [s.x for s in start]
         self.signs = [s.det_signs for s in start]
-        self.poses = [checker.shape_poses(n, x) for n, x in zip(self.names, self.x, strict=True)]
-        self.d = self.clearance(self.poses)
+        self.poses = [checker._pose_rows(n, x).copy() for n, x in zip(self.names, self.x, strict=True)]
+        self.d = checker.clearance_bound()
 
-    def clearance(self, poses: list[np.ndarray]) -> float:
-        """Clearance bound with the moving robots' shapes at ``poses`` (written into the checker's buffer)."""
+    def steps(self, n: int) -> int:
+        """How many even steps to start from: ``n``, or more when the first step would move a link by more
+        than the sweep step (every coarse step would then be halved, its solve wasted)."""
+        if n < 2:
+            return n
         c = self.checker
-        for nm, P in zip(self.names, poses, strict=True):
-            c.place(nm, P)
-        return c.clearance_bound()
+        sweep = 0.0
+        for i, name in enumerate(self.names):
+            x = self.a + (self.b - self.a) / n
+            q, _ = c.checkers[name].solve_step(np.ascontiguousarray(x[c.offsets[i]:c.offsets[i + 1]]), self.x[i])
+            if q is None:
+                return n
+            sweep = max(sweep, sweep_bound(self.poses[i], c.shape_poses(name, q), c.geometry[name].bounding_radii))
+        return n * max(1, min(math.ceil(sweep / c.sweep_step), 1 << 8))
 
     def step(self, t: float, depth: int) -> str | None:
         """Check the state at fraction ``t`` against the last accepted one (see :func:`bisect_walk`)."""
         c, names = self.checker, self.names
+        c.n_motion_states += 1
         x = self.a + t * (self.b - self.a)
         xs, signs = [], []
         for i, name in enumerate(names):
@@ -304,14 +320,14 @@ class _SegmentWalk:
                 return f"at {t:.4f} of the segment: {name}: det A or det B changes sign: a singularity is crossed"
             xs.append(q)
             signs.append(sg)
-        poses = [c.shape_poses(nm, q) for nm, q in zip(names, xs, strict=True)]
+        poses = [c._pose_rows(nm, q) for nm, q in zip(names, xs, strict=True)]  # views of the buffer
         sweeps = sorted((sweep_bound(p0, p1, c.geometry[nm].bounding_radii)
                          for p0, p1, nm in zip(self.poses, poses, names, strict=True)), reverse=True)
         # two robots may move towards each other: their relative motion is bounded by both sweeps
         sweep = sweeps[0] + (sweeps[1] if len(sweeps) > 1 else 0.0)
         if sweeps[0] > c.sweep_step and depth < self.max_depth:
             return REFINE
-        d = self.clearance(poses)
+        d = c.clearance_bound()
         if d <= 0.0:
             pair = c.collision.contacts(groups=names, max_pairs=1)
             return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
@@ -321,5 +337,7 @@ class _SegmentWalk:
             return REFINE
         if verdict is not None:
             return f"at {t:.4f} of the segment: {verdict}"
-        self.x, self.signs, self.poses, self.d = xs, signs, poses, d
+        for kept, P in zip(self.poses, poses, strict=True):
+            kept[:] = P
+        self.x, self.signs, self.d = xs, signs, d
         return None
