@@ -284,7 +284,7 @@ def agreement_rows(n_random: int, n_near: int, rng: np.random.Generator) -> list
         free = [s for s, v in zip(states, verdicts, strict=True) if not v]
         free.append([s.x for s in checker.solve_all(np.concatenate([task_vector(r, "start") for r in checker.moving]))])
         hit = [s for s, v in zip(states, verdicts, strict=True) if v]
-        near, near_disagree = 0, 0
+        near, near_disagree, worst_gap = 0, 0, 0.0
         distances = _Distances(checker)
         for joints in states[: n_near]:
             pose(checker, joints)
@@ -295,13 +295,23 @@ def agreement_rows(n_random: int, n_near: int, rng: np.random.Generator) -> list
                 continue
             near += 1
             pose(checker, joints)
-            near_disagree += checker.collides() != fcl_verdict(checker)
+            if checker.collides() != fcl_verdict(checker):
+                near_disagree += 1
+                worst_gap = max(worst_gap, _gap_at_disagreement(checker))
             distances.add()
         rows.append({"scene": path.stem, "case": "agreement with fcl", "impl": "compiled", "mode": "verdicts",
                      "random_states": len(states), "random_colliding": int(sum(verdicts)),
                      "random_disagreements": int(disagree), "near_states": near,
-                     "near_disagreements": int(near_disagree), "distances": distances.summary()})
+                     "near_disagreements": int(near_disagree), "near_disagreement_gap_m": worst_gap,
+                     "distances": distances.summary()})
     return rows
+
+
+def _gap_at_disagreement(checker: SceneChecker) -> float:
+    """How far from contact a state is where the verdicts differ: the larger of |fcl's| and the compiled distance."""
+    checker.collision.sync_fcl()
+    fcl_d = abs(checker.world.clearance(groups=checker._moving_names).distance)
+    return max(fcl_d, checker.collision.compiled.clearance(1e-3, 1e-12))
 
 
 CLOSED_FORM = {frozenset(p) for p in (("sphere", "sphere"), ("sphere", "capsule"), ("sphere", "cylinder"),
@@ -366,7 +376,8 @@ def print_rows(rows: list[dict]) -> None:
         if r["case"] == "agreement with fcl":
             print(f"{r['scene']:<16} agreement: {r['random_disagreements']} / {r['random_states']} random states "
                   f"({r['random_colliding']} colliding), {r['near_disagreements']} / {r['near_states']} within 1 mm "
-                  "of contact disagree with fcl")
+                  "of contact disagree with fcl" + (f", all within {r['near_disagreement_gap_m']:.1e} m of contact"
+                                                    if r["near_disagreements"] else ""))
             for kinds, v in r["distances"].items():
                 print(f"{'':<16}   fcl's closest pair, {kinds}: {v['pairs']} pairs, largest |compiled - fcl| / "
                       f"max(|fcl|, 1 mm) = {v['max_relative_difference']:.1e}")

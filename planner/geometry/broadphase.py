@@ -63,11 +63,11 @@ _STACK = 64  # depth of the hierarchy traversal stack (a tree of 2^32 leaves)
 _LEAF = 2  # static shapes per leaf of the hierarchy
 
 # Header of I: counts, then the offsets of the segments of F and of I.
-_N, _G, _NS, _NN, _NQ, _NM, _NMESH, _NOWN = range(8)
+_N, _G, _NS, _NN, _NQ, _NM, _NMESH, _NOWN, _NCAND = range(9)
 _F_SEGMENTS = ("P", "Z", "O", "B", "NB", "GB", "S", "SG")
 _I_SEGMENTS = ("K", "GROUP", "OWNER", "MSTART", "MEMBERS", "SSTART", "SELF", "STATIC", "LEFT", "RIGHT",
-               "FIRST", "COUNT", "ACTIVE", "STACK", "MESH", "MESHN", "GOWNER", "OWNED")
-_F0 = 9
+               "FIRST", "COUNT", "ACTIVE", "STACK", "MESH", "MESHN", "GOWNER", "OWNED", "CAND")
+_F0 = 10
 _I0 = _F0 + len(_F_SEGMENTS)
 _HEADER = _I0 + len(_I_SEGMENTS)
 
@@ -86,29 +86,36 @@ def unowned(a):
     return numba.carray(_pointer(a.ctypes.data), a.shape, a.dtype)
 
 
+@numba.njit(cache=True)
+def _f(F, offset, shape):
+    """An unowned view of ``shape`` floats of F from ``offset`` (no reshape: nothing that can raise)."""
+    return numba.carray(_pointer(F.ctypes.data + 8 * offset), shape, np.float64)
+
+
+@numba.njit(cache=True)
+def _i(I, offset, shape):
+    """An unowned view of ``shape`` ints of I from ``offset``."""
+    return numba.carray(_pointer(I.ctypes.data + 8 * offset), shape, np.int64)
+
+
 @numba.njit(cache=True, inline="always")
 def _views(F, I):
-    """The typed views of the world's segments (see the module docstring)."""
-    n, g, ns, nn, nq, nm, nmesh, nown = I[_N], I[_G], I[_NS], I[_NN], I[_NQ], I[_NM], I[_NMESH], I[_NOWN]
+    """The typed views of the world's segments (see the module docstring), none reference-counted."""
+    n, g, ns, nn, nq, nm = I[_N], I[_G], I[_NS], I[_NN], I[_NQ], I[_NM]
+    nmesh, nown, ncand = I[_NMESH], I[_NOWN], I[_NCAND]
     f, i = I[_F0:_I0], I[_I0:_HEADER]
-    P = F[f[0]:f[0] + 16 * n].reshape((n, 4, 4))
-    Z = F[f[1]:f[1] + 3 * n].reshape((n, 3))
-    O = F[f[2]:f[2] + 3 * n].reshape((n, 3))
-    B = F[f[3]:f[3] + 6 * n].reshape((n, 6))
-    NB = F[f[4]:f[4] + 6 * nn].reshape((nn, 6))
-    GB = F[f[5]:f[5] + 6 * g].reshape((g, 6))
-    S = F[f[6]:f[6] + 12].reshape((4, 3))
-    SG = F[f[7]:f[7] + g]
-    K, GROUP, OWNER = I[i[0]:i[0] + n], I[i[1]:i[1] + n], I[i[2]:i[2] + n]
-    MSTART, MEMBERS = I[i[3]:i[3] + g + 1], I[i[4]:i[4] + nm]
-    SSTART, SELF = I[i[5]:i[5] + g + 1], I[i[6]:i[6] + 2 * nq].reshape((nq, 2))
-    STATIC = I[i[7]:i[7] + ns]
-    LEFT, RIGHT, FIRST, COUNT = I[i[8]:i[8] + nn], I[i[9]:i[9] + nn], I[i[10]:i[10] + nn], I[i[11]:i[11] + nn]
-    ACTIVE, STACK = I[i[12]:i[12] + g], I[i[13]:i[13] + _STACK]
-    MESH_OUT, MESHN = I[i[14]:i[14] + 2 * nmesh].reshape((nmesh, 2)), I[i[15]:i[15] + 1]
-    GOWNER, OWNED = I[i[16]:i[16] + g], I[i[17]:i[17] + nown]
+    P, Z, O, B = _f(F, f[0], (n, 4, 4)), _f(F, f[1], (n, 3)), _f(F, f[2], (n, 3)), _f(F, f[3], (n, 6))
+    NB, GB, S, SG = _f(F, f[4], (nn, 6)), _f(F, f[5], (g, 6)), _f(F, f[6], (4, 3)), _f(F, f[7], (g,))
+    K, GROUP, OWNER = _i(I, i[0], (n,)), _i(I, i[1], (n,)), _i(I, i[2], (n,))
+    MSTART, MEMBERS, SSTART, SELF = _i(I, i[3], (g + 1,)), _i(I, i[4], (nm,)), _i(I, i[5], (g + 1,)), \
+        _i(I, i[6], (nq, 2))
+    STATIC, LEFT, RIGHT = _i(I, i[7], (ns,)), _i(I, i[8], (nn,)), _i(I, i[9], (nn,))
+    FIRST, COUNT, ACTIVE, STACK = _i(I, i[10], (nn,)), _i(I, i[11], (nn,)), _i(I, i[12], (g,)), _i(I, i[13], (_STACK,))
+    MESH_OUT, MESHN, GOWNER, OWNED = _i(I, i[14], (nmesh, 2)), _i(I, i[15], (1,)), _i(I, i[16], (g,)), \
+        _i(I, i[17], (nown,))
+    CAND = _i(I, i[18], (ncand, 2))
     return (P, Z, O, B, NB, GB, S, K, GROUP, OWNER, MSTART, MEMBERS, SSTART, SELF, STATIC, LEFT, RIGHT, FIRST,
-            COUNT, ACTIVE, STACK, MESH_OUT, MESHN, SG, GOWNER, OWNED)
+            COUNT, ACTIVE, STACK, MESH_OUT, MESHN, SG, GOWNER, OWNED, CAND)
 
 
 # ---------------------------------------------------------------------------- boxes
@@ -170,6 +177,12 @@ def _group_boxes(K, Z, O, P, B, GB, MSTART, MEMBERS):
 # ---------------------------------------------------------------------------- pairs
 
 @numba.njit(cache=True)
+def _static_gap(K, Z, O, P, i, j):
+    """Gap of primitive rows i and j (<= 0: contact) for the static gaps."""
+    return pair_gap(K, Z, O, P, i, j, math.inf, EXACT, np.empty((4, 3)))
+
+
+@numba.njit(cache=True, inline="always")
 def _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN):
     """Gap of one pair for a query with ``bound``: the narrow phase, or a mesh's box handed back when close.
 
@@ -199,21 +212,22 @@ def _done(best, bound, first_contact):
     return best <= 0.0 or (first_contact and best <= bound)
 
 
-@numba.njit(cache=True)
-def _against_static(v, bound, rel, first_contact, best):
-    """Moving shapes against static shapes of other owners, down the hierarchy (module docstring, step 2).
+@numba.njit(cache=True, inline="always")
+def _collect(v, bound, CAND):
+    """The pairs whose boxes come within ``bound`` (module docstring, steps 2 to 4), in that order, into CAND.
 
-    A group is traversed when it is active, or, when only some groups are, for the static
-    shapes owned by an active group (a base plate belongs to its robot's group).
+    Static shapes are reached down the hierarchy by every active group, and, when only
+    some groups are active, by the others for the static shapes that active groups own
+    (a base plate belongs to its robot's group). Returns how many pairs were written.
     """
-    P, Z, O, B, NB, GB, S, K, _, OWNER, MSTART, MEMBERS = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], \
-        v[9], v[10], v[11]
-    STATIC, LEFT, RIGHT, FIRST, COUNT, ACTIVE, STACK, MESH_OUT, MESHN, OWNED = v[14], v[15], v[16], v[17], v[18], \
-        v[19], v[20], v[21], v[22], v[25]
+    B, NB, GB, OWNER, MSTART, MEMBERS, SSTART, SELF = v[3], v[4], v[5], v[9], v[10], v[11], v[12], v[13]
+    STATIC, LEFT, RIGHT, FIRST, COUNT, ACTIVE, STACK, OWNED = v[14], v[15], v[16], v[17], v[18], v[19], v[20], v[25]
+    n_groups = GB.shape[0]
     partial = False
-    for g in range(ACTIVE.shape[0]):
+    for g in range(n_groups):
         partial = partial or ACTIVE[g] == 0
-    for g in range(GB.shape[0]):
+    n = 0
+    for g in range(n_groups):  # against the static shapes
         active = ACTIVE[g] == 1
         if NB.shape[0] == 0 or not (active or partial):
             continue
@@ -236,77 +250,62 @@ def _against_static(v, bound, rel, first_contact, best):
                 for p in range(MSTART[g], MSTART[g + 1]):
                     i = MEMBERS[p]
                     if owner != OWNER[i] and _boxes_meet(B, i, B, s, bound):
-                        best = min(best, _pair(K, Z, O, P, S, i, s, bound, rel, MESH_OUT, MESHN))
-                        if _done(best, bound, first_contact):
-                            return best
-    return best
-
-
-@numba.njit(cache=True)
-def _between_groups(v, bound, rel, first_contact, best):
-    """Pairs of groups whose boxes meet, one of them active (module docstring, step 3)."""
-    P, Z, O, B, GB, S, K, MSTART, MEMBERS, ACTIVE, MESH_OUT, MESHN = v[0], v[1], v[2], v[3], v[5], v[6], v[7], \
-        v[10], v[11], v[19], v[21], v[22]
-    n_groups = GB.shape[0]
-    for g in range(n_groups):
+                        CAND[n, 0], CAND[n, 1] = i, s
+                        n += 1
+    for g in range(n_groups):  # pairs of groups, one of them active
         for h in range(g + 1, n_groups):
             if (ACTIVE[g] == 0 and ACTIVE[h] == 0) or not _boxes_meet(GB, g, GB, h, bound):
                 continue
             for p in range(MSTART[g], MSTART[g + 1]):
                 i = MEMBERS[p]
-                if not _boxes_meet(B, i, GB, h, bound):
-                    continue
-                for r in range(MSTART[h], MSTART[h + 1]):
-                    j = MEMBERS[r]
-                    if _boxes_meet(B, i, B, j, bound):
-                        best = min(best, _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN))
-                        if _done(best, bound, first_contact):
-                            return best
-    return best
+                if _boxes_meet(B, i, GB, h, bound):
+                    for r in range(MSTART[h], MSTART[h + 1]):
+                        j = MEMBERS[r]
+                        if _boxes_meet(B, i, B, j, bound):
+                            CAND[n, 0], CAND[n, 1] = i, j
+                            n += 1
+    for g in range(n_groups):  # each active group's own pairs
+        if ACTIVE[g] == 1:
+            for q in range(SSTART[g], SSTART[g + 1]):
+                i, j = SELF[q, 0], SELF[q, 1]
+                if _boxes_meet(B, i, B, j, bound):
+                    CAND[n, 0], CAND[n, 1] = i, j
+                    n += 1
+    return n
 
 
 @numba.njit(cache=True)
-def _own_pairs(v, bound, rel, first_contact, best):
-    """Each active group's own checked pairs, and its static shapes' gap to the others' (steps 4 and 0)."""
-    P, Z, O, B, S, K, SSTART, SELF, ACTIVE, MESH_OUT, MESHN, SG = v[0], v[1], v[2], v[3], v[6], v[7], v[12], \
-        v[13], v[19], v[21], v[22], v[23]
-    for g in range(ACTIVE.shape[0]):
-        if ACTIVE[g] == 0:
-            continue
-        best = min(best, SG[g])
-        for q in range(SSTART[g], SSTART[g + 1]):
-            i, j = SELF[q, 0], SELF[q, 1]
-            if _boxes_meet(B, i, B, j, bound):
-                best = min(best, _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN))
-                if _done(best, bound, first_contact):
-                    return best
-    return best
-
-
-@numba.njit(cache=True)
-def scene_gap(v, bound, rel, first_contact):
-    """Smallest gap over the checked pairs of the active groups, capped at ``bound`` + 1 (see the module docstring).
+def world_query(F, I, bound, rel, first_contact):
+    """Smallest gap over the checked pairs of the active groups, capped at ``bound`` + 1, in one compiled call.
 
     Args:
-        v: The world's views (:func:`world_touch` makes them from F and I).
-        bound: Pairs whose boxes stay farther than this [m] are skipped; gaps above it
-            may be returned as any larger value.
+        F, I: The world's arrays (:class:`CompiledWorld`), poses written into its pose rows.
+        bound: Pairs whose boxes stay farther than this [m] are skipped; gaps above it may
+            be returned as any larger value.
         rel: Relative accuracy of the narrow phase's distances.
         first_contact: Stop at the first pair within ``bound`` (a yes/no query).
 
     Returns:
-        The smallest gap found, or ``bound`` + 1 when no pair comes within ``bound``;
-        the mesh pairs whose boxes come within ``bound`` are in the mesh segment.
+        The smallest gap found (a lower bound; <= 0: contact, the depth not measured), or
+        ``bound`` + 1 when no pair comes within ``bound``; the mesh pairs whose boxes come
+        within ``bound`` are left in the world's mesh segment for fcl.
     """
-    v[22][0] = 0
-    _group_boxes(v[7], v[1], v[2], v[0], v[3], v[5], v[10], v[11])
-    best = _own_pairs(v, bound, rel, first_contact, bound + 1.0)
+    v = _views(F, I)
+    P, Z, O, B, GB, S, K, MSTART, MEMBERS, ACTIVE = v[0], v[1], v[2], v[3], v[5], v[6], v[7], v[10], v[11], v[19]
+    MESH_OUT, MESHN, SG, CAND = v[21], v[22], v[23], v[26]
+    MESHN[0] = 0
+    _group_boxes(K, Z, O, P, B, GB, MSTART, MEMBERS)
+    best = bound + 1.0
+    for g in range(ACTIVE.shape[0]):  # static shapes of a group against other owners' (measured once)
+        if ACTIVE[g] == 1:
+            best = min(best, SG[g])
     if _done(best, bound, first_contact):
         return best
-    best = _against_static(v, bound, rel, first_contact, best)
-    if _done(best, bound, first_contact):
-        return best
-    return _between_groups(v, bound, rel, first_contact, best)
+    for q in range(_collect(v, bound, CAND)):
+        best = min(best, _pair(K, Z, O, P, S, CAND[q, 0], CAND[q, 1], bound, rel, MESH_OUT, MESHN))
+        if _done(best, bound, first_contact):
+            return best
+    return best
 
 
 @numba.njit(cache=True)
@@ -322,11 +321,10 @@ def world_touch(F, I, margin):
         to the world's mesh segment, see :meth:`CompiledWorld.mesh_pairs`) are close
         enough that fcl must decide.
     """
-    v = _views(unowned(F), unowned(I))
-    gap = scene_gap(v, margin, EXACT, True)
-    if gap <= margin:
+    yes_no = margin == margin  # True, as a value (not a literal: one compiled world_query)
+    if world_query(F, I, margin, EXACT, yes_no) <= margin:
         return 1
-    return -v[22][0]
+    return -I[I[_I0 + 15]]
 
 
 @numba.njit(cache=True)
@@ -344,9 +342,7 @@ def world_clearance(F, I, cap, rel):
         measured), else ``cap``; mesh pairs within ``cap`` are left for fcl as in
         :func:`world_touch` (their count is in the world's mesh counter).
     """
-    v = _views(unowned(F), unowned(I))
-    gap = scene_gap(v, cap, rel, False)
-    return min(gap, cap)
+    return min(world_query(F, I, cap, rel, cap != cap), cap)
 
 
 class CompiledWorld:
@@ -379,12 +375,14 @@ class CompiledWorld:
         group_owner = [int(self.owner[m[0]]) if len(m) else -1 for m in members]
         static = np.flatnonzero(self.group < 0)
         pairs = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in self_pairs]
+        n_moving = sum(len(m) for m in members)
+        n_cand = n_moving * len(static) + n_moving * n_moving // 2 + sum(len(p) for p in pairs)  # every candidate
         counts = (n, self.n_groups, len(static), max(2 * len(static) - 1, 0), sum(len(p) for p in pairs),
-                  sum(len(m) for m in members), max_mesh_pairs, int(self.owner.max(initial=-1)) + 1)
+                  n_moving, max_mesh_pairs, int(self.owner.max(initial=-1)) + 1, n_cand)
         g = self.n_groups
         f_sizes = (16 * n, 3 * n, 3 * n, 6 * n, 6 * counts[_NN], 6 * g, 12, g)
         i_sizes = (n, n, n, g + 1, counts[_NM], g + 1, 2 * counts[_NQ], counts[_NS], counts[_NN], counts[_NN],
-                   counts[_NN], counts[_NN], g, _STACK, 2 * max_mesh_pairs, 1, g, counts[_NOWN])
+                   counts[_NN], counts[_NN], g, _STACK, 2 * max_mesh_pairs, 1, g, counts[_NOWN], 2 * n_cand)
         self.F = np.zeros(sum(f_sizes))
         self.I = np.zeros(_HEADER + sum(i_sizes), dtype=np.int64)
         self.I[:len(counts)] = counts
@@ -452,8 +450,8 @@ class CompiledWorld:
             for i, j in itertools.product(own, others):
                 if MESH in (kinds[i], kinds[j]):
                     self.static_mesh_pairs.append((g, i, j))
-                else:
-                    gaps[g] = min(gaps[g], self.distance(i, j))
+                else:  # the gap, not the depth: contact is all that counts
+                    gaps[g] = min(gaps[g], _static_gap(kinds, sizes, offsets, self.P, i, j))
         self.frozen = True
 
     def lower_static_gap(self, group: int, distance: float) -> None:

@@ -353,6 +353,33 @@ def _reduce(S, n):
 
 
 @numba.njit(cache=True)
+def _axes_lower_bound(K, Z, O, P, i, j, vx, vy, vz):
+    """A lower bound of the distance between cores i and j from separating-axis candidates.
+
+    For a unit direction n, every point p of the Minkowski difference has p.n >= w.n with
+    w its support in direction -n: the cores are apart by at least w.n when that is
+    positive. Candidates: the boxes' axes, the cylinders' and capsules' axes, and v. Used
+    where GJK stalls near contact (a thin disc's rim by a face, 1e-7 m apart): the face's
+    normal then gives the separation GJK's sliver simplices lose to round-off.
+    """
+    best = 0.0
+    for s in (i, j):
+        kind = K[s]
+        first = 0 if kind == BOX or kind == MESH else 2
+        last = 2 if kind != SPHERE else -1
+        for col in range(first, last + 1):
+            for sign in (1.0, -1.0):
+                nx, ny, nz = sign * P[s, 0, col], sign * P[s, 1, col], sign * P[s, 2, col]
+                wx, wy, wz = _difference_support(K, Z, O, P, i, j, -nx, -ny, -nz)
+                best = max(best, _dot(wx, wy, wz, nx, ny, nz))
+    norm = math.sqrt(_dot(vx, vy, vz, vx, vy, vz))
+    if norm > 0.0:
+        wx, wy, wz = _difference_support(K, Z, O, P, i, j, -vx, -vy, -vz)
+        best = max(best, _dot(wx, wy, wz, vx, vy, vz) / norm)
+    return best
+
+
+@numba.njit(cache=True)
 def core_distance(K, Z, O, P, i, j, bound, rel, S):
     """Distance between the cores of shapes i and j by GJK.
 
@@ -388,21 +415,26 @@ def core_distance(K, Z, O, P, i, j, bound, rel, S):
                 return lower, n, False
         if vv - vw <= rel * vv:  # the bounds agree: converged
             return lower, n, False
+        stalled = False
         for k in range(n):
             sx, sy, sz = S[k, 0], S[k, 1], S[k, 2]
-            if sx == wx and sy == wy and sz == wz:  # round-off level reached
-                return lower, n, False
+            stalled = stalled or (sx == wx and sy == wy and sz == wz)
+        if stalled:  # round-off level reached
+            break
         S[n, 0], S[n, 1], S[n, 2] = wx, wy, wz
         first = n == 0  # v was the centres' difference, not a point of the simplex
         n, ux, uy, uz = _reduce(S, n + 1)
-        if n == 4:
-            if lower > 0.0:  # a degenerate tetrahedron: the lower bound proves the cores apart
+        if n == 4:  # the origin inside the tetrahedron, unless round-off made it a sliver
+            lower = max(lower, _axes_lower_bound(K, Z, O, P, i, j, vx, vy, vz))
+            if lower > 0.0:
                 return lower, 3, False
             return 0.0, 4, True
         if not first and _dot(ux, uy, uz, ux, uy, uz) >= vv:  # no progress: round-off level reached
-            return lower, n, False
+            break
         vx, vy, vz = ux, uy, uz
-    return lower, n, False  # not converged: the lower bound stays safe
+    if lower <= 0.0:  # stalled or not converged without a separating direction: try the shapes' axes
+        lower = _axes_lower_bound(K, Z, O, P, i, j, vx, vy, vz)
+    return lower, n, False  # the lower bound stays safe
 
 
 # ---------------------------------------------------------------------------- penetration depth
@@ -544,7 +576,8 @@ def _epa_depth(K, Z, O, P, i, j, S, n):
     N = np.empty((_EPA_FACES, 4))
     alive = np.zeros(_EPA_FACES, dtype=np.bool_)
     n_faces = 0
-    for a, b, c in ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)):
+    for skip in range(4):  # the tetrahedron's faces, each leaving out one vertex
+        a, b, c = (1, 2, 3) if skip == 0 else ((0, 2, 3) if skip == 1 else ((0, 1, 3) if skip == 2 else (0, 1, 2)))
         n_faces = _add_face(V, F, N, alive, n_faces, a, b, c, ix, iy, iz)
     n_vertices = 4
     edges = np.empty((3 * _EPA_FACES, 2), dtype=np.int64)
