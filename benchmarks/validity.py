@@ -176,20 +176,21 @@ def valid_edges(checker: SceneChecker, n: int, rng: np.random.Generator, length:
 
 
 def edge_rows(n: int, rng: np.random.Generator) -> list[dict]:
-    """tripod_a in tripod-cell: motion_valid on valid edges, time per discretised state of the edge."""
+    """tripod_a in tripod-cell: motion_valid on valid edges, time per state it solved (raked, walked, refined)."""
     scene = load_scene(SCENES / "tripod-cell.toml")
     rows = []
     reference = checker_for(scene, "compiled", ["tripod_a"])
     edges = valid_edges(reference, n, rng, 0.2)
-    states = sum(math.ceil(reference.segment_length(a, b) / reference.operational_step()) for a, b in edges)
     for impl in IMPLS:
         checker = checker_for(scene, impl, ["tripod_a"])
         subset = edges if impl != "numpy" else edges[: max(len(edges) // 10, 5)]
-        share = sum(math.ceil(checker.segment_length(a, b) / checker.operational_step()) for a, b in subset)
-        us = per_call_us(lambda e, c=checker: c.motion_valid(*e), subset, repeats=3) * len(subset) / share
+        checker.motion_valid(*subset[0])
+        before = checker.n_motion_states
+        us_per_edge = per_call_us(lambda e, c=checker: c.motion_valid(*e), subset, repeats=3)
+        states = (checker.n_motion_states - before) / (3 * len(subset))
         rows.append({"scene": "tripod-cell", "case": "tripod_a valid edges", "impl": impl, "mode": "per edge state",
-                     "per_state_us": us, "states_per_s": 1e6 / us, "edges": len(subset), "edge_states": share})
-    del states
+                     "per_state_us": us_per_edge / states, "per_edge_us": us_per_edge, "states_per_edge": states,
+                     "edges": len(subset)})
     return rows
 
 

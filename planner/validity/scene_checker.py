@@ -78,6 +78,8 @@ class SceneChecker:
         self._row_views = {name: self.collision.P[rows] for name, rows in self._rows.items()}
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
+        self._parts = [(r.name, self.checkers[r.name], slice(int(self.offsets[i]), int(self.offsets[i + 1])))
+                       for i, r in enumerate(self.moving)]  # the hot loop's lookups, done once
         self.n_checks = 0
         self.n_motion_checks = 0
         self.n_motion_states = 0
@@ -156,12 +158,12 @@ class SceneChecker:
         """Validity of one state (the OMPL state validity callback); exact bool."""
         self.n_checks += 1
         x = np.asarray(x, dtype=float)
-        for i, r in enumerate(self.moving):
-            q = self.checkers[r.name].solve_fast(np.ascontiguousarray(x[self.offsets[i]:self.offsets[i + 1]]))
+        for name, rc, part in self._parts:
+            q = rc.solve_fast(np.ascontiguousarray(x[part]))
             if q is None:
                 return False
-            self._pose_rows(r.name, q)
-        return not self.collides()
+            self._pose_rows(name, q)
+        return not self.collision.touches()
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
         """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
