@@ -177,3 +177,23 @@ def test_a_base_plate_on_an_obstacle_counts_for_its_robot_only():
     assert scene.fcl.in_collision(groups=["r0"]) and scene.compiled.touch() == 1
     scene.compiled.set_active([1])
     assert not scene.fcl.in_collision(groups=["r1"]) and scene.compiled.touch() == 0
+
+
+def test_a_compiled_caller_poses_and_queries_the_world_through_its_two_arrays():
+    """A compiled function given only F and I moves a shape through world_poses and gets world_touch's verdict."""
+    import numba
+
+    from planner.geometry.broadphase import world_poses, world_touch
+
+    @numba.njit
+    def touch_at(F, I, row, x, y, z):
+        P = world_poses(F, I)
+        P[row, 0, 3], P[row, 1, 3], P[row, 2, 3] = x, y, z
+        return world_touch(F, I, 0.0)
+
+    ball, wall = sphere("ball", 0.05, "ball"), box("wall", (0.1, 1.0, 1.0), "obstacles")
+    world = CompiledWorld([ball, wall], [0, -1], [0, -1], [[]])
+    world.freeze_static()
+    assert touch_at(world.F, world.I, 0, 0.2, 0.0, 0.0) == 0
+    assert world.P[0, 0, 3] == 0.2  # the caller wrote into the world's own pose buffer
+    assert touch_at(world.F, world.I, 0, 0.099, 0.0, 0.0) == 1  # 1 mm into the wall's face at x = 0.05

@@ -247,3 +247,21 @@ def test_verdicts_within_a_millimetre_of_contact_agree_with_fcl(ka, kb):
             continue
         assert touches(a, moved, b, Tb) == fcl_pair(a, moved, b, Tb)[1], (d, offset)
         checked += 1
+
+
+def test_a_thin_disc_by_a_face_is_never_missed_and_seen_apart_from_a_micrometre():
+    """A tilted thin disc (a platform) whose rim enters a box face by 1e-9 .. 1e-6 m touches; 1 um away it does not."""
+    rng = np.random.default_rng(9)
+    disc = cylinder("disc", 0.33, 0.006, "d")
+    plate = box("plate", (0.5, 2.0, 2.0), "p")  # its face x = 0.25 is larger than the disc
+    for _ in range(100):
+        tilt = Rotation.from_rotvec(rng.normal(size=3) * 0.3).as_matrix()
+        common = Rotation.from_quat(rng.normal(size=4)).as_matrix()
+        axis_x = tilt[0, 2]  # the disc's axis along the face normal
+        lowest = -(0.33 * math.sqrt(1.0 - axis_x ** 2) + 0.003 * abs(axis_x))  # its rim's farthest point along -x
+        for offset, expected in ((1e-6, True), (1e-7, True), (1e-9, True), (-1e-6, False), (-1e-5, False)):
+            T_disc, T_plate = np.eye(4), np.eye(4)
+            T_disc[:3, :3] = common @ tilt
+            T_disc[:3, 3] = common @ np.array([0.25 - lowest - offset, 0.0, 0.0])
+            T_plate[:3, :3] = common
+            assert touches(disc, T_disc, plate, T_plate) == expected, (offset, signed(disc, T_disc, plate, T_plate))

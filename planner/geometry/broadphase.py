@@ -8,17 +8,20 @@ pairs (minus the allowed ones; its own static shapes included), each group again
 static shape of other owners, and each pair of groups. Static shapes are never checked
 against each other.
 
-One query (:func:`world_touch`, :func:`world_clearance`) runs, in one compiled call:
+One query (:func:`world_query`, behind :func:`world_touch` and :func:`world_clearance`)
+runs, in one compiled call:
 
+0. each active group's static gap (its static shapes against other owners' static
+   shapes, measured once by :meth:`CompiledWorld.freeze_static`);
 1. the world box (AABB) of every moving shape, and of each group (their union);
 2. each active group's box down a bounding-volume hierarchy of the static shapes' boxes
-   (built once by :meth:`CompiledWorld.freeze_static`); each static shape reached is
-   tested against the group's shapes whose own box comes within the margin;
+   (built once); each static shape reached is paired with the group's shapes whose own
+   box comes within the margin;
 3. each pair of groups (one of them active) whose boxes come within the margin: their
    shapes' boxes pairwise;
 4. each active group's own checked pairs whose boxes come within the margin;
 
-and every primitive pair that survives goes to the exact narrow phase, stopping at the
+and every pair collected goes, in that order, to the exact narrow phase, stopping at the
 first contact. A pair with a mesh is tested on the mesh's bounding box instead and, when
 that comes within the margin, handed back for fcl. The cost grows with each robot's shapes
 and the obstacles near it, and with the pairs of robots that are actually close: linearly
@@ -26,9 +29,15 @@ in the number of robots for robots spread over a scene.
 
 The whole world lives in a float array ``F`` (poses, sizes, offsets, boxes, scratch) and
 an int array ``I`` (header, kinds, groups, pairs, hierarchy, scratch); the compiled
-entries take only these two and read unowned views of them (a view without a reference
-count: compiled calls that pass arrays on would otherwise pay for counting at each call).
+entries take only these two and read views of them made from raw pointers, which carry
+no reference count (compiled calls that pass arrays on would otherwise pay for counting
+at every call: ~0.15 us each, more than a closed-form pair costs).
 The pose buffer :attr:`CompiledWorld.P` is a view into ``F``: write poses there.
+
+Compiled callers (a fused state check: inverse kinematics, poses, then collisions, in
+one compiled function) take ``F`` and ``I`` as arguments, write each robot's shape poses
+into the rows of ``world_poses(F, I)`` and call ``world_touch(F, I, margin)`` (or
+``world_clearance(F, I, cap, rel)``); nothing else is needed, and no Python object.
 """
 
 from __future__ import annotations
@@ -56,7 +65,7 @@ from .narrowphase import (
 )
 from .shapes import CollisionShape
 
-__all__ = ["CompiledWorld", "unowned", "world_clearance", "world_touch"]
+__all__ = ["CompiledWorld", "world_clearance", "world_poses", "world_query", "world_touch"]
 
 _BOX_SLACK = 1e-9  # [m] boxes are compared this much inflated: their round-off must not cut a pair
 _STACK = 64  # depth of the hierarchy traversal stack (a tree of 2^32 leaves)
@@ -78,12 +87,6 @@ def _pointer(typingctx, address):
     def codegen(context, builder, signature, args):
         return builder.inttoptr(args[0], cgutils.voidptr_t)
     return types.voidptr(address), codegen
-
-
-@numba.njit(cache=True, inline="always")
-def unowned(a):
-    """A view of the C-contiguous array ``a`` that carries no reference count (valid while ``a`` lives)."""
-    return numba.carray(_pointer(a.ctypes.data), a.shape, a.dtype)
 
 
 @numba.njit(cache=True)
@@ -116,6 +119,13 @@ def _views(F, I):
     CAND = _i(I, i[18], (ncand, 2))
     return (P, Z, O, B, NB, GB, S, K, GROUP, OWNER, MSTART, MEMBERS, SSTART, SELF, STATIC, LEFT, RIGHT, FIRST,
             COUNT, ACTIVE, STACK, MESH_OUT, MESHN, SG, GOWNER, OWNED, CAND)
+
+
+@numba.njit(cache=True)
+def world_poses(F, I):
+    """The pose rows (n, 4, 4) of the world ``F``, ``I`` (an unowned view: write shape poses into it)."""
+    n = I[_N]
+    return _f(F, I[_F0], (n, 4, 4))
 
 
 # ---------------------------------------------------------------------------- boxes

@@ -23,6 +23,12 @@ every facet normal of their Minkowski difference (exact); pairs with a cylinder 
 Sign conventions are those of fcl's signed distance: positive apart, 0 touching, minus the
 penetration depth when overlapping. Meshes are not handled here (``MESH`` shapes are
 enclosed in their bounding box for the broad phase and left to fcl).
+
+Errors are one-sided: a pair is reported apart only when a separating lower bound proves
+it (to rounding). Where GJK's simplices degenerate in round-off before it converges (a
+thin disc's rim a few 1e-7 m from a face), the lower bound may stay at 0: the pair then
+counts as touching, though it may be up to ~4e-7 m apart (fcl's own GJK is inexact at that
+scale, in both directions).
 """
 
 from __future__ import annotations
@@ -353,33 +359,6 @@ def _reduce(S, n):
 
 
 @numba.njit(cache=True)
-def _axes_lower_bound(K, Z, O, P, i, j, vx, vy, vz):
-    """A lower bound of the distance between cores i and j from separating-axis candidates.
-
-    For a unit direction n, every point p of the Minkowski difference has p.n >= w.n with
-    w its support in direction -n: the cores are apart by at least w.n when that is
-    positive. Candidates: the boxes' axes, the cylinders' and capsules' axes, and v. Used
-    where GJK stalls near contact (a thin disc's rim by a face, 1e-7 m apart): the face's
-    normal then gives the separation GJK's sliver simplices lose to round-off.
-    """
-    best = 0.0
-    for s in (i, j):
-        kind = K[s]
-        first = 0 if kind == BOX or kind == MESH else 2
-        last = 2 if kind != SPHERE else -1
-        for col in range(first, last + 1):
-            for sign in (1.0, -1.0):
-                nx, ny, nz = sign * P[s, 0, col], sign * P[s, 1, col], sign * P[s, 2, col]
-                wx, wy, wz = _difference_support(K, Z, O, P, i, j, -nx, -ny, -nz)
-                best = max(best, _dot(wx, wy, wz, nx, ny, nz))
-    norm = math.sqrt(_dot(vx, vy, vz, vx, vy, vz))
-    if norm > 0.0:
-        wx, wy, wz = _difference_support(K, Z, O, P, i, j, -vx, -vy, -vz)
-        best = max(best, _dot(wx, wy, wz, vx, vy, vz) / norm)
-    return best
-
-
-@numba.njit(cache=True)
 def core_distance(K, Z, O, P, i, j, bound, rel, S):
     """Distance between the cores of shapes i and j by GJK.
 
@@ -425,16 +404,13 @@ def core_distance(K, Z, O, P, i, j, bound, rel, S):
         first = n == 0  # v was the centres' difference, not a point of the simplex
         n, ux, uy, uz = _reduce(S, n + 1)
         if n == 4:  # the origin inside the tetrahedron, unless round-off made it a sliver
-            lower = max(lower, _axes_lower_bound(K, Z, O, P, i, j, vx, vy, vz))
-            if lower > 0.0:
+            if lower > 0.0:  # then the lower bound proves the cores apart
                 return lower, 3, False
             return 0.0, 4, True
         if not first and _dot(ux, uy, uz, ux, uy, uz) >= vv:  # no progress: round-off level reached
             break
         vx, vy, vz = ux, uy, uz
-    if lower <= 0.0:  # stalled or not converged without a separating direction: try the shapes' axes
-        lower = _axes_lower_bound(K, Z, O, P, i, j, vx, vy, vz)
-    return lower, n, False  # the lower bound stays safe
+    return lower, n, False  # stalled or not converged: the lower bound stays safe (0: counted as touching)
 
 
 # ---------------------------------------------------------------------------- penetration depth
