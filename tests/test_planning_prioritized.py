@@ -170,3 +170,38 @@ def test_goal_on_a_later_robots_start_is_reported(tmp_path):
     reverse = plan_prioritized(scene, order=["ceiling", "floor"])
     assert reverse.found, reverse.message
     assert reverse.trajectory["order"] == ["ceiling", "floor"]
+
+
+def test_the_rake_never_changes_a_space_time_motion_verdict(tmp_path, monkeypatch):
+    """With the floor robot crossing in time, 150 seeded space-time motions of the ceiling robot get the same
+    verdicts with their states raked first as with the walk alone."""
+    import planner.planning.space_time as space_time
+    from planner.planning import scene_spaces
+
+    scene = _scene(tmp_path, CROSSING)
+    checker = SceneChecker(scene)
+    floor, ceiling = scene.robot("floor"), scene.robot("ceiling")
+    _, floor_scales = scene_spaces([floor])
+    a, b = np.array([14.4, 17.0, 25.0]), np.array([14.4, 33.0, 25.0])
+    times = np.linspace(0.0, 2.0, 41)
+    crossing = space_time.TimedPath("floor", times, a + (b - a) * (times / 2.0)[:, None], floor_scales)
+    rc = checker.checkers["floor"]
+    crossing.table_t, crossing.table_q = times, np.array([rc.solve(x).x for x in crossing.x_op])
+    _, scales = scene_spaces([ceiling])
+    radii = {r.name: derive_geometry(r).bounding_radii for r in scene.robots}
+    st = space_time.SpaceTimeChecker(checker, ceiling, [crossing], scales, radii)
+    rng = np.random.default_rng(4)
+    motions = []
+    while len(motions) < 150:
+        x0 = np.array([14.4, 25.0, 36.0]) + rng.normal(size=3) * np.array([2.0, 3.0, 3.0])  # where the platforms meet
+        x1 = x0 + rng.normal(size=3) * 4.0
+        t0 = rng.uniform(0.0, 2.0)
+        t1 = t0 + float(np.linalg.norm((x1 - x0) / scales)) / SPEED * rng.uniform(0.6, 1.5) + 1e-3
+        y0, y1 = np.r_[x0 / scales, t0 * space_time.TIME_WEIGHT], np.r_[x1 / scales, t1 * space_time.TIME_WEIGHT]
+        if st.is_valid(y0) and st.is_valid(y1):
+            motions.append((y0, y1))
+    raked = [st.check_motion(y0, y1) for y0, y1 in motions]
+    monkeypatch.setattr(space_time, "RAKE", 0)
+    walked = [st.check_motion(y0, y1) for y0, y1 in motions]
+    assert raked == walked
+    assert 0 < sum(raked) < len(raked)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scene import SceneRobot
-from ..validity import REFINE, JointSolution, SceneChecker, bisect_walk, certify_step, sweep_bound
+from ..validity import RAKE, REFINE, JointSolution, SceneChecker, bisect_walk, certify_step, rake_order, sweep_bound
 from .tasks import SPEED
 
 V_MAX = 2.0 * SPEED
@@ -178,6 +178,9 @@ class SpaceTimeChecker:
         step = self.checker.operational_step()
         overlap = max(0.0, min(t1, self.moving_until) - t0)
         n = max(1, math.ceil(dist / step), math.ceil(overlap * self.earlier_speed / step))
+        problem = self._rake(x0, x1, t0, t1, n, start)
+        if problem is not None:
+            return problem
         walk = _SpaceTimeWalk(self, x0, x1, t0, t1, start, still=dist == 0.0, max_depth=max_depth)
         if walk.d <= 0.0:
             return "at 0: collision"
@@ -188,6 +191,26 @@ class SpaceTimeChecker:
             fresh = self.rc.solve(x1)
             if not fresh.converged or not self.rc.same_branch(fresh.x, walk.prev_x):
                 return "the solution continued along the motion differs from a fresh solve at its end"
+        return None
+
+
+    def _rake(self, x0: np.ndarray, x1: np.ndarray, t0: float, t1: float, n: int,
+              start: JointSolution) -> str | None:
+        """Why a state k/n of the motion (coarse to fine, as the scene checker rakes) certainly fails, or None.
+
+        Solved afresh from the start's solution; a state of the working mode that collides
+        or breaks a limit or margin is one the walk would refuse too.
+        """
+        for k in rake_order(n, RAKE):
+            f = k / n
+            x, t = np.ascontiguousarray(x0 + f * (x1 - x0)), t0 + f * (t1 - t0)
+            q, certain = self.rc.solve_verdict(x, start.x)
+            if q is None:
+                if certain:
+                    return f"at {f:.4f} of the motion (t = {t:.4g} s): {self.rc.solve(x, start.x).problem}"
+                continue
+            if self.collides(t, self.checker.shape_poses(self.name, q)):
+                return f"at {f:.4f} of the motion (t = {t:.4g} s): collision"
         return None
 
 
