@@ -34,6 +34,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 
 from planner import RobotChecker, SceneChecker, load_scene, plan_scene, task_vector  # noqa: E402
+from planner.validity import SceneCollision  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = [  # (label, scene file, robots planned or None for every task, mode)
@@ -92,8 +93,8 @@ def run_case(label, scene, robots, mode, impl, seeds, time_limit):
         timers.wrap(RobotChecker, "solve", "kinematics")
         timers.wrap(RobotChecker, "solve_step", "kinematics")
         timers.wrap(RobotChecker, "reference_measures", "singularity")
-        timers.wrap(SceneChecker, "collides", "collision")
-        timers.wrap(SceneChecker, "clearance_bound", "collision")
+        timers.wrap(SceneCollision, "touches", "collision")
+        timers.wrap(SceneCollision, "clearance", "collision")
         try:
             t0 = time.perf_counter()
             out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend,
@@ -147,6 +148,17 @@ def single_state_us(scene, robot, impl, n=3000):
     return statistics.median(runs)
 
 
+def warm_up() -> None:
+    """Compile (or load from the caches) every checker's code once, so that no timed run pays for it."""
+    scene = load_scene(ROOT / "scenes" / "tripod-cell.toml")
+    for backend, collision in IMPLS.values():
+        checker = SceneChecker(scene, backend=backend, collision=collision)
+        a = np.concatenate([task_vector(r, "start") for r in checker.moving])
+        b = np.concatenate([task_vector(r, "goal") for r in checker.moving])
+        checker.is_valid(a)
+        checker.check_motion(a, a + 0.05 * (b - a))
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=20)
@@ -159,6 +171,7 @@ def main() -> int:
     args = p.parse_args()
     seeds = {"compiled": args.seeds, "fcl": args.seeds if args.fcl_seeds is None else args.fcl_seeds,
              "numpy": args.baseline_seeds}
+    warm_up()
     results = []
     for label, file, robots, mode in CASES:
         path = ROOT / "scenes" / file
