@@ -21,6 +21,13 @@ nothing happens in between:
   jump over an obstacle nor graze one between checked states. The displacement bound
   is taken between the poses of consecutive checked states: poses in between are
   assumed to stay within it, which holds to first order in the step.
+
+Order of the work on a motion: the states the walk will check are first raked, coarse to
+fine (:func:`planner.validity.rake_order`), each solved afresh from the start's solution:
+one found in the working mode and invalid there is a state the walk refuses too, so a
+colliding motion is refused after a few states. Then the walk runs from the start, with
+as many even steps as its first step's sweep asks (more than the operational step when
+links move fast), each halved where the rules above ask.
 """
 
 from __future__ import annotations
