@@ -1,4 +1,4 @@
-"""The certify room: independent re-validation, the reported outcome of planning, trajectory documents.
+"""The certify room: independent re-validation, the outcome of planning, trajectory documents and their time law.
 
 It shares no code path with :mod:`planner.validity`, the fast checker it audits.
 """
@@ -6,9 +6,10 @@ It shares no code path with :mod:`planner.validity`, the fast checker it audits.
 from .audit import RESIDUAL_TOL, ValidationReport, revalidate
 from .document import FORMAT, VERSION, TrajectoryFileError, read_trajectory, write_json_atomic
 from .outcome import PlanOutcome, certified_outcome, plan_prioritized, plan_scene, write_trajectory
+from .timeline import TimelineError, frame_times, interpolate_steps, step_fractions
 
 __all__ = [
-    "FORMAT", "RESIDUAL_TOL", "VERSION", "PlanOutcome", "TrajectoryFileError", "ValidationReport",
-    "certified_outcome", "plan_prioritized", "plan_scene", "read_trajectory", "revalidate", "write_json_atomic",
-    "write_trajectory",
+    "FORMAT", "RESIDUAL_TOL", "VERSION", "PlanOutcome", "TimelineError", "TrajectoryFileError", "ValidationReport",
+    "certified_outcome", "frame_times", "interpolate_steps", "plan_prioritized", "plan_scene", "read_trajectory",
+    "revalidate", "step_fractions", "write_json_atomic", "write_trajectory",
 ]

@@ -16,13 +16,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
+from ..certify import timeline
 from ..exceptions import PlannerError
 
 __all__ = ["AnimationError", "Keyframes", "ShapeKind", "VisualShape", "check_path", "check_rigid", "frame_times"]
 
 _ROTATION_TOL = 1e-6  # max |R^T R - I| accepted for a rotation block
 _BOTTOM_ROW_TOL = 1e-9  # max deviation of a pose's last row from [0, 0, 0, 1]
-_TIME_TOL = 1e-9  # [s] slack when snapping the frame grid onto the trajectory's end
 
 
 class AnimationError(PlannerError, ValueError):
@@ -350,14 +350,10 @@ class Keyframes:
             time, rotation by slerp, within each keyframe interval.
         """
         t = np.atleast_1d(np.asarray(times, dtype=float))
-        lo, hi = self.times[0], self.times[-1]
-        if t.ndim != 1 or not np.all((t >= lo) & (t <= hi)):
-            raise AnimationError(
-                f"times to interpolate must be a 1-D array within [{lo}, {hi}] s; got"
-                f" min {float(np.min(t))!r}, max {float(np.max(t))!r}"
-            )
-        i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
-        u = (t - self.times[i]) / (self.times[i + 1] - self.times[i])
+        try:  # the step interval and fraction of each time, as export reads trajectories
+            i, u = timeline.step_fractions(self.times, t)
+        except timeline.TimelineError as e:
+            raise AnimationError(str(e)) from None
         out: dict[str, NDArray[np.float64]] = {}
         for path, T in self.poses.items():
             Ts = np.zeros((len(t), 4, 4))
@@ -369,19 +365,13 @@ class Keyframes:
 
 
 def frame_times(duration: float, fps: float) -> NDArray[np.float64]:
-    """Times [s] from 0 at which an animation of `duration` is sampled at `fps`.
+    """Times [s] from 0 at which an animation of `duration` is sampled at `fps` (the trajectory's time law,
+    :func:`planner.certify.timeline.frame_times`, which export samples on too).
 
     The grid is ``0, 1/fps, 2/fps, ...``; its last sample is exactly `duration` (appended
     when `duration` is not a whole number of frames, snapped when it is within 1 ns).
     """
-    if not (0 <= duration < np.inf and 0 < fps < np.inf):
-        raise AnimationError(
-            f"frame_times needs a finite duration >= 0 and fps > 0; got duration {duration!r}, fps {fps!r}"
-        )
-    n = int(np.floor(duration * fps + _TIME_TOL * fps))
-    grid = np.arange(n + 1, dtype=float) / fps
-    if duration - grid[-1] > _TIME_TOL:
-        grid = np.append(grid, duration)
-    else:
-        grid[-1] = duration
-    return grid
+    try:
+        return timeline.frame_times(duration, fps)
+    except timeline.TimelineError as e:
+        raise AnimationError(str(e)) from None
