@@ -420,9 +420,13 @@ class _Writer:
         for site, (pos, R) in self.sites.get((part.name, link), {}).items():
             ET.SubElement(body, "site", name=site, pos=_vec(pos * s), quat=_quat(R))
         if not shapes and link != part.robot.mechanism.base:
-            r = self.link_radius(part, link)
-            mass = self.density * 4.0 / 3.0 * math.pi * r**3
+            r, mass = self.bare_link_inertia(part, link)
             ET.SubElement(body, "inertial", pos="0 0 0", mass=_num(mass), diaginertia=_vec([0.4 * mass * r * r] * 3))
+
+    def bare_link_inertia(self, part: _Part, link: str) -> tuple[float, float]:
+        """(radius, mass) of the solid ball standing in for a link that has no shape."""
+        r = self.link_radius(part, link)
+        return r, self.density * 4.0 / 3.0 * math.pi * r**3
 
     @staticmethod
     def link_radius(part: _Part, link: str) -> float:
@@ -433,10 +437,16 @@ class _Writer:
         return max(ls.shape.size[0] for ls in part.geometry.shapes if ls.shape.kind is not ShapeKind.MESH)
 
     def moving_mass(self, part: _Part) -> float:
-        """Mass of the robot's moving shapes [kg]: parakin's shapes at the model's density."""
-        base = part.robot.mechanism.base
-        volume = sum(_shape_volume(ls.shape.kind, ls.shape.size) for ls in part.geometry.shapes if ls.link != base)
-        return self.density * volume
+        """Mass of the robot's moving links [kg]: parakin's shapes (or a stand-in ball) at the model's density."""
+        mech = part.robot.mechanism
+        mass = 0.0
+        for link in mech.links:
+            shapes = [ls for ls in part.geometry.shapes if ls.link == link.name]
+            if shapes:
+                mass += self.density * sum(_shape_volume(ls.shape.kind, ls.shape.size) for ls in shapes)
+            else:
+                mass += self.bare_link_inertia(part, link.name)[1]
+        return mass
 
     # -- loops and contacts --------------------------------------------------------------
     def check_constraints(self, part: _Part) -> None:
