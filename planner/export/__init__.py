@@ -2,8 +2,9 @@
 
 from .files import ExportError, write_files_atomic
 from .mjcf import SPHERICAL, MjcfJoint, MjcfModel, holding_gain, lone_scene_robot, robot_mjcf, scene_mjcf
+from .urdf import CLOSURES_FORMAT, UrdfJoint, UrdfModel, robot_urdf
 
 __all__ = [
-    "SPHERICAL", "ExportError", "MjcfJoint", "MjcfModel", "holding_gain", "lone_scene_robot", "robot_mjcf",
-    "scene_mjcf", "write_files_atomic",
+    "CLOSURES_FORMAT", "SPHERICAL", "ExportError", "MjcfJoint", "MjcfModel", "UrdfJoint", "UrdfModel", "holding_gain",
+    "lone_scene_robot", "robot_mjcf", "robot_urdf", "scene_mjcf", "write_files_atomic",
 ]
