@@ -59,7 +59,7 @@ def test_tree_forward_kinematics_is_parakins_and_the_side_car_closes_it(robots, 
 
 
 def test_side_car_states_kinds_links_and_the_operational_coordinates(robots):
-    """The 6-UPS side-car: platform on leg 1 by a spherical attachment, five point closures, x_op read off the platform."""
+    """The 6-UPS side-car: platform on leg 1 by a spherical attachment, five point closures, x_op off the platform."""
     exported = robot_urdf(robots("6ups"), urdf_name="stewart.urdf")
     car = exported.closures
     assert car["format"] == CLOSURES_FORMAT and car["version"] == 1 and car["urdf"] == "stewart.urdf"
