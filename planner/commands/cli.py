@@ -11,7 +11,7 @@ from kinematics import KinematicsError
 
 from ..exceptions import PlannerError
 
-COMMANDS = ("inspect", "move", "check", "plan", "validate", "animate", "map")
+COMMANDS = ("inspect", "move", "check", "plan", "validate", "animate", "map", "export", "benchmark")
 """Subcommands, each a module ``planner.commands.<name>`` with ``add_arguments`` and ``run``."""
 
 

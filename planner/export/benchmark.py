@@ -1,0 +1,209 @@
+"""Benchmarking planners on a scene: one pure function per (planner, seed) run returning a row, and the log of all rows.
+
+Each run plans the scene with :func:`planner.certify.plan_scene` (search, simplification,
+independent re-validation) and measures OMPL's standard run properties where parakin has
+them, plus its own. The runs are mapped by an *engine*, ``engine(run, specs) -> rows``: the
+default runs them one after another in this process; a parallel engine (Dask) can map the
+same pure function over the same specs, since each run depends only on its scene and spec.
+
+Run properties (OMPL's names; "reported path" is the path after simplification when it is on):
+
+- ``time`` the search time [s]; ``memory`` the change of the process's resident memory
+  during the run [MB] (OMPL's definition); ``status`` OMPL's planner status (an ENUM; a start
+  or goal refused by parakin's own check is ``Invalid start`` / ``Invalid goal``);
+- ``solved`` an exact path passed the search's re-check; ``approximate solution``;
+- ``solution length`` / ``solution segments`` / ``solution clearance`` without simplification,
+  the ``simplified`` ones (and ``simplification time``) with it: the length in OMPL's distance,
+  the waypoints' segments, the mean clearance over the trajectory's steps [scene unit];
+  parakin does not keep the unsimplified path of a simplified run;
+- ``correct solution`` (the search's re-check) and ``correct solution strict`` (the
+  independent re-validation at ``factor`` times the resolution), with their ``simplified``
+  twins when simplifying; ``graph states`` the planner's vertices;
+- parakin's: ``revalidated``, ``min sigma_N`` / ``_A`` / ``_B`` and ``min clearance`` [scene unit]
+  along the re-validated path, ``max residual`` of the closures, ``validity checks``,
+  ``motion checks``, ``validation time`` [s] and the run's ``seed``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import socket
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from datetime import datetime
+
+from ..certify import plan_scene
+from ..scene import Scene
+from .files import ExportError
+from .ompl_log import PLANNER_STATUSES, BenchmarkLog
+
+__all__ = ["RUN_PROPERTIES", "BenchmarkResult", "RunSpec", "benchmark_log", "benchmark_run", "in_process",
+           "run_benchmark"]
+
+RUN_PROPERTIES: tuple[tuple[str, str], ...] = (
+    ("time", "REAL"), ("memory", "REAL"), ("status", "ENUM"), ("solved", "BOOLEAN"),
+    ("approximate solution", "BOOLEAN"), ("solution length", "REAL"), ("solution segments", "INTEGER"),
+    ("solution clearance", "REAL"), ("correct solution", "BOOLEAN"), ("correct solution strict", "BOOLEAN"),
+    ("simplification time", "REAL"), ("simplified solution length", "REAL"),
+    ("simplified solution segments", "INTEGER"), ("simplified solution clearance", "REAL"),
+    ("simplified correct solution", "BOOLEAN"), ("simplified correct solution strict", "BOOLEAN"),
+    ("graph states", "INTEGER"),
+    ("revalidated", "BOOLEAN"), ("min sigma_N", "REAL"), ("min sigma_A", "REAL"), ("min sigma_B", "REAL"),
+    ("min clearance", "REAL"), ("max residual", "REAL"), ("validity checks", "INTEGER"),
+    ("motion checks", "INTEGER"), ("validation time", "REAL"), ("seed", "INTEGER"),
+)
+"""The run properties of the log: (name, type)."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: which planner, which seed, how long."""
+
+    planner: str
+    seed: int
+    time_limit: float
+    """[s] search limit."""
+    simplify: bool
+    factor: int = 10
+    """Resolution factor of the independent re-validation."""
+
+
+def _resident_mb() -> float | None:
+    """The process's resident memory [MB], or None where /proc is not there."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def benchmark_run(scene: Scene, spec: RunSpec) -> dict[str, object]:
+    """Plan ``scene`` once as ``spec`` says; its row of run properties (None: not measured)."""
+    before = _resident_mb()
+    outcome = plan_scene(scene, planner=spec.planner, time_limit=spec.time_limit, seed=spec.seed,
+                         simplify=spec.simplify, factor=spec.factor)
+    after = _resident_mb()
+    r, v = outcome.result, outcome.validation
+    row: dict[str, object] = {name: None for name, _ in RUN_PROPERTIES}
+    row["seed"] = spec.seed
+    row["memory"] = None if before is None or after is None else after - before
+    row["revalidated"] = outcome.found
+    if r is None:  # parakin refused a start or goal before searching
+        which = outcome.diagnosis[0]["which"] if outcome.diagnosis else ""
+        row["status"] = PLANNER_STATUSES.index("Invalid goal" if which == "goal" else "Invalid start")
+        row["solved"] = False
+        return row
+    status = r.stats.ompl_status
+    row["status"] = PLANNER_STATUSES.index(status) if status in PLANNER_STATUSES else 0
+    row.update({"time": r.planning_time, "solved": r.found, "approximate solution": not r.exact and len(r.path) > 0,
+                "graph states": r.stats.vertices, "validity checks": r.stats.validity_checks,
+                "motion checks": r.stats.motion_checks})
+    if r.found:
+        prefix = "simplified " if spec.simplify else ""
+        row.update({f"{prefix}solution length": r.cost, f"{prefix}solution segments": len(r.path) - 1,
+                    f"{prefix}correct solution": True, f"{prefix}correct solution strict": outcome.found})
+        if spec.simplify:
+            row["simplification time"] = r.simplify_time
+        if outcome.trajectory is not None:
+            clearances = [s["clearance"] for e in outcome.trajectory["robots"] for s in e["steps"]]
+            row[f"{prefix}solution clearance"] = sum(clearances) / len(clearances) if clearances else None
+    if v is not None:
+        for k in "NAB":
+            row[f"min sigma_{k}"] = min((s[k] for s in v.min_sigma.values()), default=None)
+        row["min clearance"] = v.min_clearance if math.isfinite(v.min_clearance) else None
+        row["max residual"] = v.max_residual
+        row["validation time"] = outcome.timings.get("validation_s")
+    return row
+
+
+Engine = Callable[[Callable[[RunSpec], dict], Sequence[RunSpec]], list[dict]]
+
+
+def in_process(run: Callable[[RunSpec], dict], specs: Sequence[RunSpec]) -> list[dict]:
+    """The default engine: the runs one after another in this process."""
+    return [run(spec) for spec in specs]
+
+
+@dataclass(frozen=True)
+class BenchmarkResult:
+    """The rows of a benchmark, per planner, and how they were collected."""
+
+    scene: Scene
+    specs: tuple[RunSpec, ...]
+    rows: dict[str, list[dict]]
+    """Planner -> its rows, in seed order."""
+    seed: int
+    """The first seed; run k of every planner uses seed + k."""
+    runs: int
+    time_limit: float
+    total_time: float
+    """[s] wall time of all runs."""
+    started: str
+    """Start date and time, ``YYYY-MM-DD HH:MM:SS``."""
+
+
+def run_benchmark(scene: Scene, planners: Sequence[str], runs: int, *, time_limit: float | None = None,
+                  seed: int | None = None, simplify: bool | None = None, engine: Engine = in_process,
+                  progress: Callable[[int, int, RunSpec], None] | None = None) -> BenchmarkResult:
+    """Run every planner ``runs`` times on ``scene``, run k with seed ``seed + k`` (default: the scene's seed)."""
+    if not planners:
+        raise ExportError("benchmark: give at least one planner")
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ExportError(f"benchmark: --runs must be a whole number >= 1, got {runs!r}")
+    settings = scene.planning
+    seed = settings.seed if seed is None else seed
+    limit = settings.time if time_limit is None else time_limit
+    if not (isinstance(limit, int | float) and 0 < limit < math.inf):
+        raise ExportError(f"benchmark: --time must be a positive number of seconds, got {limit!r}")
+    simplify = settings.simplify if simplify is None else simplify
+    specs = tuple(RunSpec(p, seed + k, float(limit), simplify) for p in planners for k in range(runs))
+    started = datetime.now().strftime("%Y-%m-%d %H:%M:%S")
+    t0 = time.perf_counter()
+    done = [0]
+
+    def run(spec: RunSpec) -> dict:
+        row = benchmark_run(scene, spec)
+        done[0] += 1
+        if progress:
+            progress(done[0], len(specs), spec)
+        return row
+
+    rows = engine(run, specs)
+    by_planner: dict[str, list[dict]] = {p: [] for p in planners}
+    for spec, row in zip(specs, rows, strict=True):
+        by_planner[spec.planner].append(row)
+    return BenchmarkResult(scene, specs, by_planner, seed, runs, float(limit), time.perf_counter() - t0, started)
+
+
+def _cpu_info() -> str:
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [line.split(":", 1)[1].strip() for line in f if line.startswith("model name")]
+        model = names[0] if names else model
+    except OSError:
+        pass
+    return f"{model}\n{os.cpu_count()} logical cores"
+
+
+def benchmark_log(result: BenchmarkResult, version: str) -> BenchmarkLog:
+    """The OMPL benchmark log of a result (``version``: parakin's)."""
+    sc = result.scene
+    moving = [r.name for r in sc.robots if r.task is not None]
+    setup = (f"parakin benchmark of scene {sc.name} ({sc.path or 'in memory'}, sha256 {sc.sha256})\n"
+             f"mode {sc.planning.mode}; robots {', '.join(r.name for r in sc.robots)}; moving {', '.join(moving)}\n"
+             f"run k of every planner uses seed {result.seed} + k; each path re-validated at "
+             f"{result.specs[0].factor}x resolution; lengths in {sc.length_unit}\n")
+    return BenchmarkLog(
+        library="parakin", version=version, experiment=sc.name.replace("\n", " ") or "scene",
+        host=socket.gethostname() or "UNKNOWN", date=result.started, setup=setup, cpuinfo=_cpu_info(),
+        seed=result.seed, time_limit=result.time_limit, memory_limit=math.inf, runs_per_planner=result.runs,
+        total_time=result.total_time, properties=RUN_PROPERTIES,
+        runs={f"geometric_{p}": rows for p, rows in result.rows.items()},  # OMPL's names, as Planner Arena shows them
+        experiment_properties=(("robots", "INTEGER", len(sc.robots)), ("moving_robots", "INTEGER", len(moving))),
+        planner_settings={f"geometric_{p}": {"simplify": str(result.specs[0].simplify).lower(),
+                                             "mode": sc.planning.mode} for p in result.rows},
+    )
