@@ -62,6 +62,7 @@ LIBRARY_HOMES = {
     "trimesh": ("planner.geometry.shapes",),
     "meshcat": ("planner.playback.meshcat_commands",),
     "matplotlib": ("planner.playback.plots",),
+    "mujoco": ("planner.export.mujoco_check",),
 }
 """Third-party libraries and the only modules that may import them."""
 
@@ -382,7 +383,7 @@ def test_kinematics_never_imports_planner(modules):
 
 
 def test_libraries_stay_behind_their_module(modules):
-    """OMPL, FCL, trimesh, meshcat and matplotlib are each imported by their own module(s) only."""
+    """OMPL, FCL, trimesh, meshcat, matplotlib and MuJoCo are each imported by their own module(s) only."""
     assert find_stray_libraries(modules) == []
 
 
