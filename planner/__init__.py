@@ -2,7 +2,7 @@
 
 The package is laid out in rooms, in the order data flows (docs/architecture.md):
 ``scene`` → ``geometry`` → ``validity`` → ``planning`` → ``certify`` → ``playback`` →
-``commands``. The public names below are loaded on first use, so that ``import planner``
+``export`` → ``commands``. The public names below are loaded on first use, so that ``import planner``
 (and the command line) does not import OMPL, FCL and meshcat before they are needed.
 """
 
@@ -19,6 +19,8 @@ _LAZY = {
     "write_trajectory": "certify",
     "LiveViewer": "playback", "plan_and_write": "playback", "plot_margins": "playback", "plot_measure_map": "playback",
     "scene_visuals": "playback", "write_animation_html": "playback",
+    "ExportError": "export", "robot_mjcf": "export", "robot_urdf": "export", "run_benchmark": "export",
+    "scene_mjcf": "export", "trajectory_table": "export",
 }
 """Public name -> the room (subpackage) that defines it."""
 

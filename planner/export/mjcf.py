@@ -319,7 +319,7 @@ class _Writer:
     # -- one robot -----------------------------------------------------------------------
     def add_robot(self, world: ET.Element, part: _Part) -> None:
         mech = part.robot.mechanism
-        self.check_constraints(part)
+        self.add_constraint_sites(part)
         T = part.T_world_base
         base = ET.SubElement(world, "body", name=f"{part.prefix}{mech.base}", pos=_vec(T[:3, 3]),
                              quat=_quat(T[:3, :3]))
@@ -449,7 +449,7 @@ class _Writer:
         return mass
 
     # -- loops and contacts --------------------------------------------------------------
-    def check_constraints(self, part: _Part) -> None:
+    def add_constraint_sites(self, part: _Part) -> None:
         """Sites and equalities of every constraint; refuses a parallelism MuJoCo cannot state."""
         mech = part.robot.mechanism
         self.pending_equalities = []
