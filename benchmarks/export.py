@@ -31,7 +31,7 @@ def _median_ms(fn, repeats: int) -> float:
 
 def robot_row(name: str, repeats: int) -> list[float]:
     """The medians [ms] of one robot: MJCF write, URDF write, MuJoCo load, one state's check, 0.5 s of holding."""
-    from planner.export.mujoco_check import LoadedModel
+    from planner.export import LoadedModel  # imports MuJoCo
 
     robot = Robot.load(name)
     x = robot.analysis.x  # the analysis is not what is measured

@@ -1,7 +1,7 @@
 """The export room: robots and scenes as MJCF and URDF, trajectories as CSV and JointTrajectory, OMPL benchmark logs.
 
-Only :mod:`planner.export.mujoco_check` imports MuJoCo (an optional extra, ``parakin[interop]``);
-it is not imported here.
+Only :mod:`planner.export.mujoco_check` imports MuJoCo (an optional extra, ``parakin[interop]``):
+its names (``LoadedModel``, ``HoldReport``) are loaded on first use.
 """
 
 from .benchmark import RUN_PROPERTIES, BenchmarkResult, RunSpec, benchmark_log, benchmark_run, in_process, run_benchmark
@@ -13,7 +13,16 @@ from .urdf import CLOSURES_FORMAT, UrdfJoint, UrdfModel, robot_urdf
 
 __all__ = [
     "CLOSURES_FORMAT", "PLANNER_STATUSES", "RUN_PROPERTIES", "SPHERICAL", "BenchmarkLog", "BenchmarkResult",
-    "ExportError", "MjcfJoint", "MjcfModel", "RunSpec", "TrajectoryTable", "UrdfJoint", "UrdfModel", "benchmark_log",
-    "benchmark_run", "holding_gain", "in_process", "joint_trajectory", "lone_scene_robot", "log_text", "robot_mjcf",
-    "robot_urdf", "run_benchmark", "scene_mjcf", "table_csv", "trajectory_table", "write_files_atomic",
+    "ExportError", "HoldReport", "LoadedModel", "MjcfJoint", "MjcfModel", "RunSpec", "TrajectoryTable", "UrdfJoint",
+    "UrdfModel", "benchmark_log", "benchmark_run", "holding_gain", "in_process", "joint_trajectory",
+    "lone_scene_robot", "log_text", "robot_mjcf", "robot_urdf", "run_benchmark", "scene_mjcf", "table_csv",
+    "trajectory_table", "write_files_atomic",
 ]
+
+
+def __getattr__(name: str):
+    if name in ("HoldReport", "LoadedModel"):
+        from . import mujoco_check
+
+        return getattr(mujoco_check, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
