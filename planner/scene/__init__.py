@@ -1,10 +1,10 @@
 """The scene room: scene files read and validated into a :class:`Scene`, and where its robots sit."""
 
-from .model import LENGTH_IN_METRES, Obstacle, PlanningSettings, Scene, SceneRobot, Task
+from .model import LENGTH_IN_METRES, Obstacle, PlanningSettings, Scene, SceneRobot, Task, View
 from .placement import base_disc, default_link_radius, rest_configuration
 from .reader import load_scene
 
 __all__ = [
-    "LENGTH_IN_METRES", "Obstacle", "PlanningSettings", "Scene", "SceneRobot", "Task",
+    "LENGTH_IN_METRES", "Obstacle", "PlanningSettings", "Scene", "SceneRobot", "Task", "View",
     "base_disc", "default_link_radius", "load_scene", "rest_configuration",
 ]

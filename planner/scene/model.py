@@ -54,6 +54,9 @@ class SceneRobot:
     """Default link radius overriding the robot file's [robot unit]."""
     allowed_collisions: tuple[frozenset[str], ...]
     """Link pairs of this robot allowed to touch, besides the adjacent ones."""
+    clearance: float = 0.0
+    """Safety distance its links keep from everything they may not touch [scene unit]: the
+    robot's own ``clearance``, else the scene's; a pair keeps the larger of its two robots'."""
 
     @property
     def operational_labels(self) -> tuple[str, ...]:
@@ -83,6 +86,22 @@ class Obstacle:
 
 
 @dataclass(frozen=True)
+class View:
+    """The camera of a scene's views, as its ``[view]`` table gives it; None entries are chosen automatically."""
+
+    target: tuple[float, float, float] | None = None
+    """Point looked at [scene unit, world frame]; default the centre of the scene's bounding box."""
+    position: tuple[float, float, float] | None = None
+    """Camera position [scene unit, world frame]; overrides azimuth, elevation and distance."""
+    azimuth: float | None = None
+    """Direction the camera looks from, about the world z axis from +x [rad]."""
+    elevation: float | None = None
+    """Height of the camera above the horizontal plane through the target [rad]."""
+    distance: float | None = None
+    """Camera distance from the target [scene unit]."""
+
+
+@dataclass(frozen=True)
 class PlanningSettings:
     """Defaults for planning this scene (the command line overrides them)."""
 
@@ -107,6 +126,10 @@ class Scene:
     obstacles: tuple[Obstacle, ...]
     planning: PlanningSettings = field(default_factory=PlanningSettings)
     description: str = ""
+    clearance: float = 0.0
+    """Default safety distance of the robots [scene unit] (each robot may give its own)."""
+    view: View = field(default_factory=View)
+    """The camera of the views (``[view]``)."""
 
     def robot(self, name: str) -> SceneRobot:
         """The robot called ``name``."""

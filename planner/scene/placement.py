@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinematics import solve_closure
+from kinematics import SerialLink, solve_closure
 
 from ..exceptions import PlannerError
 from .model import SceneRobot
@@ -26,10 +26,14 @@ def base_disc(r: SceneRobot) -> tuple[np.ndarray, float]:
 
 
 def default_link_radius(r: SceneRobot) -> float:
-    """Radius of the links that give none [robot unit]: the scene's, else the robot file's first, else 3 % of L."""
+    """Radius of the links that give none [robot unit]: the scene's, else the robot file's first leg's, else 3 % of L.
+
+    Only serial links (legs) count: a mobile link's ``radius`` is the radius of its own
+    plate and never the default of the legs.
+    """
     mech = r.robot.mechanism
-    return r.radius or next((ln.geometry.radius for ln in mech.links if ln.geometry.radius), None) \
-        or 0.03 * mech.length_scale()
+    legs = (ln.geometry.radius for ln in mech.links if isinstance(ln, SerialLink) and ln.geometry.radius)
+    return r.radius or next(legs, None) or 0.03 * mech.length_scale()
 
 
 def rest_configuration(sr: SceneRobot) -> np.ndarray:

@@ -26,14 +26,22 @@ from .model import (
     Scene,
     SceneRobot,
     Task,
+    View,
 )
 from .placement import base_disc
 
-_SCENE_KEYS = {"name", "description", "length_unit", "angle_unit", "robots", "obstacles", "planning"}
+_SCENE_KEYS = {"name", "description", "length_unit", "angle_unit", "robots", "obstacles", "planning", "clearance",
+               "view"}
 _ROBOT_KEYS = {
     "name", "model", "base", "scale", "color", "thresholds", "limits", "bounds", "task",
-    "working_mode", "radius", "allowed_collisions",
+    "radius", "allowed_collisions", "clearance",
 }
+_VIEW_KEYS = {"target", "position", "azimuth", "elevation", "distance"}
+_NOT_SCENE_KEYS = {
+    "working_mode": "a robot's working mode is the one of its robot file's [reference] configuration; "
+                    "to use another, copy the robot file and change its [reference]",
+}
+"""Keys people look for in a scene that belong elsewhere: why, and what to do instead."""
 _OBSTACLE_KEYS = {"name", "shape", "size", "pose", "file", "scale", "color"}
 _TASK_KEYS = {"frame", "start", "goal"}
 _PLANNING_KEYS = {"planner", "time", "seed", "resolution", "mode", "simplify", "objective"}
@@ -78,6 +86,8 @@ class _SceneReader:
         if not isinstance(t, dict):
             raise self.fail(key, f"expected a table, got {t!r}")
         for k in t:
+            if k in _NOT_SCENE_KEYS and k not in allowed:
+                raise self.fail(f"{key}.{k}" if key else k, f"{k!r} is not a scene key: {_NOT_SCENE_KEYS[k]}")
             if k not in allowed:
                 raise self.fail(f"{key}.{k}" if key else k,
                                 f"unknown key {k!r}; accepted here: {', '.join(sorted(allowed))}")
@@ -115,15 +125,25 @@ class _SceneReader:
             raise self.fail(key, f"bad colour {v!r}; accepted: '#rrggbb' or [r, g, b(, a)] in 0..1")
         return tuple((vals + [1.0])[:4])  # type: ignore[return-value]
 
+    def distance(self, t: dict, key: str, default: float = 0.0) -> float:
+        """A non-negative length of the scene (a clearance) [scene unit]."""
+        if key.rsplit(".", 1)[-1] not in t:
+            return default
+        v = self.number(t[key.rsplit(".", 1)[-1]], key)
+        if v < 0:
+            raise self.fail(key, f"expected a distance >= 0 (scene unit), got {v}")
+        return v
+
     def scene(self) -> Scene:
         d = self.keys(self.d, _SCENE_KEYS, "")
         unit = self.units(d)
+        clearance = self.distance(d, "clearance")
         robots_raw = d.get("robots", [])
         if not isinstance(robots_raw, list) or not robots_raw:
             raise self.fail("robots", "expected at least one [[robots]] table")
         robots = []
         for i, r in enumerate(robots_raw):
-            robots.append(self.robot(r, f"robots[{i}]", unit))
+            robots.append(self.robot(r, f"robots[{i}]", unit, clearance))
             if robots[-1].name in [x.name for x in robots[:-1]]:
                 raise self.fail(f"robots[{i}].name", f"duplicate robot name {robots[-1].name!r}")
         obstacles = []
@@ -141,7 +161,29 @@ class _SceneReader:
             obstacles=tuple(obstacles),
             planning=self.planning(d),
             description=str(d.get("description", "")),
+            clearance=clearance,
+            view=self.view(d.get("view", {})),
         )
+
+    def view(self, t: Any) -> View:
+        """The ``[view]`` camera: target and position [scene unit], or azimuth, elevation [angle unit] and distance."""
+        t = self.keys(t, _VIEW_KEYS, "view")
+        point = {k: tuple(self.numbers(t[k], f"view.{k}", 3)) for k in ("target", "position") if k in t}
+        angles = {k: self.number(t[k], f"view.{k}") * self.angle for k in ("azimuth", "elevation") if k in t}
+        if "elevation" in angles and not abs(angles["elevation"]) < math.pi / 2:
+            raise self.fail("view.elevation", f"expected an elevation strictly between -90 and 90 deg, got "
+                            f"{t['elevation']}")
+        distance = None
+        if "distance" in t:
+            distance = self.number(t["distance"], "view.distance")
+            if distance <= 0:
+                raise self.fail("view.distance", f"expected a distance > 0 (scene unit), got {distance}")
+        if "position" in point and (angles or distance is not None):
+            raise self.fail("view.position", "give either position, or azimuth / elevation / distance, not both")
+        if "position" in point and "target" in point and np.allclose(point["position"], point["target"]):
+            raise self.fail("view.position", f"the camera position {list(point['position'])} is the target itself")
+        return View(point.get("target"), point.get("position"), angles.get("azimuth"), angles.get("elevation"),
+                    distance)
 
     def units(self, d: dict) -> str:
         """The scene's length unit; sets the angle factor of the file's angles."""
@@ -173,7 +215,7 @@ class _SceneReader:
             objective=str(p.get("objective", "length")),
         )
 
-    def robot(self, t: Any, key: str, scene_unit: str) -> SceneRobot:
+    def robot(self, t: Any, key: str, scene_unit: str, scene_clearance: float) -> SceneRobot:
         t = self.keys(t, _ROBOT_KEYS, key)
         name = t.get("name")
         if not isinstance(name, str) or not name.isidentifier():
@@ -202,6 +244,7 @@ class _SceneReader:
             task=task,
             radius=radius,
             allowed_collisions=tuple(allowed),
+            clearance=self.distance(t, f"{key}.clearance", scene_clearance),
         )
 
     def model(self, t: dict, key: str) -> tuple[str, Robot]:
