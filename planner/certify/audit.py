@@ -13,9 +13,10 @@ linear interpolation of the operational coordinates, and the joint solution is
 continued through them. A trajectory passes when at every state: max|F| <= 1e-9 (robot
 unit), every joint is within its limits, each sigma of N, A, B is at or above the
 robot's threshold, the orientation signs (det [N K], det [N M]) are those of the
-robot's working mode, no shape of a moving robot touches anything it may not; and at
-every step of the file the continued solution equals the stored joint values (same
-assembly branch).
+robot's working mode, no shape of a moving robot touches anything it may not, no robot
+with a safety distance (``clearance``) comes closer than it to anything it may not touch
+(a pair of robots: the larger of their two); and at every step of the file the continued
+solution equals the stored joint values (same assembly branch).
 """
 
 from __future__ import annotations
@@ -112,7 +113,7 @@ def revalidate(
             world.set_group_poses(sr.name, geoms[sr.name].poses(sr.T_world_base, link_poses))
     data = _stored_steps(rep, moving, entries)
     if data is not None:
-        _Audit(rep, world, geoms, moving, data).run(progress)
+        _Audit(rep, world, geoms, moving, data, [r for r in scene.robots if r.clearance > 0.0]).run(progress)
     return rep
 
 
@@ -148,8 +149,10 @@ class _Audit:
     """The state-by-state check of the stored steps, ``rep.factor`` states per step."""
 
     def __init__(self, rep: ValidationReport, world: CollisionWorld, geoms: dict[str, RobotGeometry],
-                 moving: list[SceneRobot], data: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+                 moving: list[SceneRobot], data: dict[str, tuple[np.ndarray, np.ndarray]],
+                 guarded: list[SceneRobot]) -> None:
         self.rep, self.world, self.geoms, self.moving, self.data = rep, world, geoms, moving, data
+        self.guarded = guarded
         self.tables = {sr.name: _limit_table(sr) for sr in moving}
         self.ref_signs = {}
         for sr in moving:
@@ -173,6 +176,11 @@ class _Audit:
                 if world.in_collision():
                     pairs = world.contacts(max_pairs=3)
                     rep.add(f"at {where}: collision {', '.join(f'{a} - {b}' for a, b in pairs)}")
+                for sr in self.guarded:
+                    near = world.clearance(groups=[sr.name])
+                    if near.pair is not None and 0.0 < near.distance < sr.clearance:
+                        rep.add(f"at {where}: {near.pair[0]} - {near.pair[1]} {near.distance:.4g} apart, closer "
+                                f"than the clearance {sr.clearance:g} of {sr.name}")
                 if f in (0.0, 1.0):
                     rep.min_clearance = min(rep.min_clearance, world.clearance().distance)
                 if progress is not None:

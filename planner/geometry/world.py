@@ -331,6 +331,11 @@ class CollisionWorld:
         managers are not refitted: call :meth:`set_group_poses` before the next
         manager-based query.
         """
+        return self.colliding_pair(pairs, names, poses) is not None
+
+    def colliding_pair(self, pairs: Iterable[tuple[int, int]], names: Sequence[str],
+                       poses: np.ndarray) -> tuple[int, int] | None:
+        """The first of ``pairs`` that touches, or None; arguments as in :meth:`pairs_in_collision`."""
         moved: set[int] = set()
         obstacles = self._obstacle_set
         for i, j in pairs:
@@ -341,8 +346,8 @@ class CollisionWorld:
             result = _CollisionResult()
             _collide(self._objects[names[i]], self._objects[names[j]], _FIRST_HIT, result)
             if result.is_collision:
-                return True
-        return False
+                return i, j
+        return None
 
     def pairs_min_distance(self, pairs: Iterable[tuple[int, int]], names: Sequence[str], poses: np.ndarray) -> float:
         """Smallest distance over chosen pairs (<= 0 when one touches), posed as in :meth:`pairs_in_collision`."""

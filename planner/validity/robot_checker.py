@@ -12,6 +12,7 @@ from kinematics import KINDS, Chain, JointKind, SerialLink, solve_closure
 from kinematics import kernels as kn
 
 from ..scene import SceneRobot
+from .rejections import Rejections
 
 REASONS = ("closure", "working_mode", "limits", "singular", "collision")
 """Categories of invalidity, in the order they are checked."""
@@ -83,6 +84,8 @@ class RobotChecker:
             i = m.variable(label).index
             self.lower[i], self.upper[i] = lo, hi
         self.labels = [v.label for v in m.variables]
+        self.rejections = Rejections()
+        """Where the rejections of :meth:`solve_fast` are counted (a scene checker shares one)."""
         ref = self.reference_measures(self.x_ref)
         self.ref_signs = ref[1]
         self.chain = Chain(m)
@@ -129,14 +132,37 @@ class RobotChecker:
         """The hot path: the joint vector when the state is kinematically valid, else None (compiled backend)."""
         if self.backend == "numpy":
             s = self._solve_numpy(x_op, guess)
-            return s.x if s.converged and s.problem is None else None
+            if s.converged and s.problem is None:
+                return s.x
+            self.rejections.state(self.scene_robot.name, self.reason_of(s), x_op)
+            return None
         status = self.kernels.ik(x_op, self.x_ref if guess is None else guess, self.params, self._x, self._info)
         if status != 0:  # not converged, false root, working mode or singular (limits are ours)
+            self.rejections.state(self.scene_robot.name, self.rejection_reason(status), x_op)
             return None
         x = self._x
         if not within_limits(x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
+            self.rejections.state(self.scene_robot.name, "limits", x_op)
             return None
         return x.copy()
+
+    def rejection_reason(self, status: int) -> str:
+        """The first reason (in the order of ``REASONS``) behind a non-zero kernel status, for the last solve.
+
+        The kernels do not check limits here: a singular state is tested against them
+        first, so that the count follows the order of the checks.
+        """
+        kn, info = self.kn, self._info
+        if status & kn.S_NOT_CONVERGED:
+            return "closure"
+        if status & kn.S_WRONG_MODE:
+            return "working_mode"
+        if not within_limits(self._x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
+            return "limits"
+        for k, i in (("N", kn.I_SIGMA_N), ("A", kn.I_SIGMA_A), ("B", kn.I_SIGMA_B)):
+            if info[i] < self.thresholds[k]:
+                return f"singular_{k}"
+        return "closure"  # pragma: no cover - every status bit is named above
 
     def solve_step(self, x_op: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray | None, tuple[int, int]]:
         """Motion checks: (joint vector or None when invalid, orientation signs), continued from ``guess``."""
@@ -150,6 +176,12 @@ class RobotChecker:
                                               self.cone_cos):
             return None, signs
         return self._x.copy(), signs
+
+    def reason_of(self, s: JointSolution) -> str:
+        """The rejection reason of an invalid solution (a ``REASONS`` category, singular by matrix)."""
+        if s.category == "singular":
+            return next((f"singular_{k}" for k in "NAB" if s.sigma[k] < self.thresholds[k]), "singular_N")
+        return s.category or "closure"
 
     def _solve_numpy(self, x_op: np.ndarray, guess: np.ndarray | None) -> JointSolution:
         x0 = (self.x_ref if guess is None else guess).copy()

@@ -35,6 +35,7 @@ from ..geometry import CollisionWorld, RobotGeometry, derive_geometry, obstacle_
 from ..geometry.broadphase import capsule_segments, close_pairs, enclosure, obstacle_box
 from ..scene import Scene, rest_configuration
 from .motion import REFINE, bisect_walk, certify_step, sweep_bound
+from .rejections import Rejections
 from .robot_checker import JointSolution, RobotChecker
 
 MAX_NARROW_PAIRS = 24
@@ -47,6 +48,14 @@ class SceneChecker:
     Collisions: a compiled pre-check (:mod:`planner.geometry.broadphase`) encloses every shape in a
     capsule and every obstacle in a box and certifies most free states without FCL;
     FCL decides whenever an enclosure comes within ``margin`` of another.
+
+    Clearance: a robot with a ``clearance`` (safety distance) c is valid only where its
+    shapes stay at least c away from everything they are checked against; a pair of two
+    robots keeps the larger of their clearances. With every clearance 0 (the default)
+    "too close" is "touching".
+
+    Rejections: every state :meth:`is_valid` refuses and every motion :meth:`motion_problem`
+    refuses is counted by reason in :attr:`rejections` (:mod:`planner.validity.rejections`).
     """
 
     def __init__(self, scene: Scene, moving: list[str] | None = None, *, sweep_step: float | None = None,
@@ -57,6 +66,13 @@ class SceneChecker:
         self.moving = [r for r in scene.robots if (r.name in moving if moving is not None else r.task is not None)]
         self._moving_names = [r.name for r in self.moving]
         self.checkers = {r.name: RobotChecker(r, backend) for r in scene.robots}
+        self.rejections = Rejections()
+        """What this checker refused, by reason (shared with its robot checkers)."""
+        for rc in self.checkers.values():
+            rc.rejections = self.rejections
+        self.clearance_of = {r.name: r.clearance for r in scene.robots}
+        """Robot name -> its safety distance [scene unit]."""
+        self.max_clearance = max(self.clearance_of.values(), default=0.0)
         self.geometry: dict[str, RobotGeometry] = {r.name: derive_geometry(r) for r in scene.robots}
         shapes = [s.shape for g in self.geometry.values() for s in g.shapes]
         obstacles = [(obstacle_shape(o), o.T_world_obstacle) for o in scene.obstacles]
@@ -72,6 +88,7 @@ class SceneChecker:
         self._setup_precheck(shapes, obstacles)
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
+        self.offsets_of = {r.name: (int(self.offsets[i]), int(self.offsets[i + 1])) for i, r in enumerate(self.moving)}
         self.n_checks = 0
         self.n_motion_checks = 0
         self.n_fcl = 0
@@ -128,7 +145,7 @@ class SceneChecker:
         self._box_h = np.array([b[2] for b in boxes]).reshape(-1, 3)
         self._shape_box = np.array([(index[a.name], k) for a in mov for k, bn in enumerate(box_names)
                                     if frozenset((a.name, bn)) not in allowed], dtype=np.int64).reshape(-1, 2)
-        self.margin = 1e-9
+        self.margin = max(1e-9, self.max_clearance)
         # narrow phase: names and poses numbered like broadphase.close_pairs (shapes, then boxes)
         self._narrow_names = [s.name for s in shapes] + box_names
         n = len(shapes)
@@ -145,6 +162,9 @@ class SceneChecker:
                                dtype=np.int64)
         self._box_rad = np.linalg.norm(self._box_h, axis=1) if len(boxes) else np.zeros(0)
         self._balls = np.zeros((max(len(self.moving), 1), 4))
+        # the safety distance of each narrow-phase entry: its robot's, 0 for obstacles
+        self._required = [self.clearance_of[owner[nm][0]] if nm in owner else 0.0 for nm in self._narrow_names]
+        self._hit: tuple[str, str] | None = None
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
@@ -173,7 +193,11 @@ class SceneChecker:
         return rows
 
     def collides(self) -> bool:
-        """Collision verdict for the poses in the buffer: compiled broad phase, FCL narrow phase on close pairs."""
+        """Collision verdict for the poses in the buffer: compiled broad phase, FCL narrow phase on close pairs.
+
+        "Collision" includes coming closer than the clearance. The pair found is left in
+        ``_hit`` (names; None when the whole-world fallback answered).
+        """
         if self.precheck:
             capsule_segments(self._P, self._half, self._A, self._B)
             n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
@@ -183,31 +207,57 @@ class SceneChecker:
                 return False
             if n <= MAX_NARROW_PAIRS:
                 self.n_fcl += 1
-                return self.world.pairs_in_collision(self._close[:n].tolist(), self._narrow_names, self._P_all)
+                if self.max_clearance > 0.0:
+                    return self._too_close(n)
+                hit = self.world.colliding_pair(self._close[:n].tolist(), self._narrow_names, self._P_all)
+                if hit is None:
+                    return False
+                self._hit = (self._narrow_names[hit[0]], self._narrow_names[hit[1]])
+                return True
         self.n_fcl += 1
         for r in self.moving:
             self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
+        self._hit = None
+        if self.max_clearance > 0.0:  # conservative: the largest clearance for every pair
+            return self.world.clearance(groups=self._moving_names).distance < self.max_clearance
         return self.world.in_collision(groups=self._moving_names)
+
+    def _too_close(self, n: int) -> bool:
+        """Whether one of the ``n`` close pairs is nearer than its clearance (its two robots' larger one)."""
+        names, P, req = self._narrow_names, self._P_all, self._required
+        for i, j in self._close[:n].tolist():
+            need = max(req[i], req[j])
+            d = self.world.pairs_min_distance([(i, j)], names, P)
+            if d <= 0.0 or d < need:
+                self._hit = (names[i], names[j])
+                return True
+        return False
 
     def clearance_bound(self) -> float:
         """Lower bound of the moving shapes' clearance for the poses in the buffer, capped at ``clearance_cap``.
 
         Pairs whose enclosures are farther apart than the cap count as the cap; FCL measures
-        the others exactly. 0 means contact.
+        the others exactly. 0 means contact. With safety distances, what is bounded is the
+        distance left beyond each pair's clearance (0: at or within it).
         """
         capsule_segments(self._P, self._half, self._A, self._B)
         n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
-                        self._shape_box, self.clearance_cap, len(self._half), self._close, self._group,
-                        self._box_rad, self._balls)
+                        self._shape_box, self.clearance_cap + self.max_clearance, len(self._half), self._close,
+                        self._group, self._box_rad, self._balls)
         if n == 0:
             return self.clearance_cap
         self.n_fcl += 1
         if n <= MAX_NARROW_PAIRS:
-            d = self.world.pairs_min_distance(self._close[:n].tolist(), self._narrow_names, self._P_all)
+            if self.max_clearance > 0.0:  # the margin left beyond each pair's clearance
+                names, P, req = self._narrow_names, self._P_all, self._required
+                d = min(self.world.pairs_min_distance([(i, j)], names, P) - max(req[i], req[j])
+                        for i, j in self._close[:n].tolist())
+            else:
+                d = self.world.pairs_min_distance(self._close[:n].tolist(), self._narrow_names, self._P_all)
         else:
             for r in self.moving:
                 self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
-            d = self.world.clearance(groups=self._moving_names).distance
+            d = self.world.clearance(groups=self._moving_names).distance - self.max_clearance
         return max(0.0, min(d, self.clearance_cap))
 
     def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
@@ -225,7 +275,31 @@ class SceneChecker:
             if q is None:
                 return False
             self._pose_rows(r.name, q)
-        return not self.collides()
+        if self.collides():
+            self._count_collision(x)
+            return False
+        return True
+
+    def _count_collision(self, x: np.ndarray) -> None:
+        """Count a state refused by the collision check, under the moving robot of the pair found, and the pair."""
+        hit = self._hit
+        if hit is None:  # the whole-world fallback: ask FCL which pair (rare)
+            pairs = self.world.contacts(groups=self._moving_names, max_pairs=1)
+            hit = pairs[0] if pairs else None
+        reason = "collision"
+        if hit is not None and self.max_clearance > 0.0 and not self._touching(hit):
+            reason = "clearance"
+        robot = next((nm.split("/", 1)[0] for nm in hit or () if nm.split("/", 1)[0] in self.offsets_of),
+                     self._moving_names[0])
+        a, b = self.offsets_of[robot]
+        self.rejections.state(robot, reason, x[a:b])
+        if hit is not None:
+            self.rejections.pair(*hit)
+
+    def _touching(self, pair: tuple[str, str]) -> bool:
+        """Whether the two named shapes, as posed in the buffer, touch (not only come within the clearance)."""
+        i, j = self._narrow_names.index(pair[0]), self._narrow_names.index(pair[1])
+        return self.world.pairs_min_distance([(i, j)], self._narrow_names, self._P_all) <= 0.0
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
         """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
@@ -243,14 +317,41 @@ class SceneChecker:
             if s.converged and s.category == "working_mode" and not any(c == "working_mode" for _, c in kin):
                 kin.insert(0, (s.problem, s.category))
             reasons = [m for m, _ in kin] + [f"collision: {a} touches {b}" for a, b in mine]
+            categories = {c for _, c in kin} | ({"collision"} if mine else set())
             clearance = self.world.clearance(groups=[r.name])
+            need = self.required_clearance(clearance.pair)
+            if solved and not mine and clearance.pair and clearance.distance < need:
+                a, b = clearance.pair
+                reasons.append(f"clearance: {a} - {b} {clearance.distance:.4g} {self.scene.length_unit} apart, "
+                               f"closer than the clearance {need:g} {self.scene.length_unit}")
+                categories.add("clearance")
             out.append({
-                "name": r.name, "valid": not reasons, "reasons": reasons,
-                "categories": sorted({c for _, c in kin} | ({"collision"} if mine else set())),
-                "converged": s.converged, "residual": s.residual, "sigma": s.sigma,
+                "name": r.name, "valid": not reasons, "reasons": reasons, "categories": sorted(categories),
+                "converged": s.converged, "residual": s.residual, "sigma": s.sigma, "thresholds": dict(r.thresholds),
                 "clearance": clearance.distance, "closest_pair": list(clearance.pair or ()),
+                "required_clearance": need,
             })
         return out
+
+    def clearance_violation(self, name: str) -> tuple[tuple[str, str], float, float] | None:
+        """For the poses held by the collision world: a pair of robot ``name`` closer than its clearance.
+
+        Returns (pair, distance, clearance) or None. Pairs of ``name`` with a robot of
+        larger clearance are held to that robot's (the larger of the two).
+        """
+        for group, need in self.clearance_of.items():
+            if need <= 0.0 or (group != name and need <= self.clearance_of[name]):
+                continue
+            near = self.world.clearance(groups=[group])
+            if near.pair is not None and near.distance < need:
+                return near.pair, near.distance, need
+        return None
+
+    def required_clearance(self, pair: tuple[str, str] | None) -> float:
+        """The safety distance of a pair of shapes: the larger of their robots' (obstacles have none)."""
+        if not pair:
+            return 0.0
+        return max(self.clearance_of.get(nm.split("/", 1)[0], 0.0) if "/" in nm else 0.0 for nm in pair)
 
     # -- motions ------------------------------------------------------------------------------
     def check_motion(self, a: np.ndarray, b: np.ndarray, *, step: float | None = None) -> bool:
@@ -265,17 +366,21 @@ class SceneChecker:
         start = self.solve_all(a)
         for s in start:
             if s.problem or not s.converged:
+                self.rejections.motion("state")
                 return f"at 0: {s.problem}"
         walk = _SegmentWalk(self, a, b, start, max_depth)
         if walk.d <= 0.0:
-            return "at 0: collision"
+            self.rejections.motion("clearance" if self.max_clearance > 0.0 else "collision")
+            return "at 0: collision" if self.max_clearance == 0.0 else "at 0: closer than the clearance"
         n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
         problem = bisect_walk(n, walk.step)
         if problem is not None:
+            self.rejections.motion(walk.reason)
             return problem
         fresh = self.solve_all(b)
         for nm, s, q in zip(self._moving_names, fresh, walk.x, strict=True):
             if not s.converged or not self.checkers[nm].same_branch(s.x, q):
+                self.rejections.motion("branch_jump")
                 return f"{nm}: the solution continued along the segment differs from a fresh solve at its end"
         return None
 
@@ -306,6 +411,8 @@ class _SegmentWalk:
         self.signs = [s.det_signs for s in start]
         self.poses = [checker.shape_poses(n, x) for n, x in zip(self.names, self.x, strict=True)]
         self.d = self.clearance(self.poses)
+        self.reason = "state"
+        """Why the walk stopped (a :data:`~planner.validity.rejections.MOTION_REASONS` entry)."""
 
     def clearance(self, poses: list[np.ndarray]) -> float:
         """Clearance bound with the moving robots' shapes at ``poses`` (written into the checker's buffer)."""
@@ -324,8 +431,10 @@ class _SegmentWalk:
             part = np.ascontiguousarray(x[c.offsets[i]:c.offsets[i + 1]])
             q, sg = rc.solve_step(part, self.x[i])
             if q is None:  # ask the full solver what is wrong, for the message
+                self.reason = "state"
                 return f"at {t:.4f} of the segment: {name}: {rc.solve(part, self.x[i]).problem}"
             if any(p and s and p != s for p, s in zip(self.signs[i], sg, strict=True)):
+                self.reason = "singularity_crossed"
                 return f"at {t:.4f} of the segment: {name}: det A or det B changes sign: a singularity is crossed"
             xs.append(q)
             signs.append(sg)
@@ -338,15 +447,30 @@ class _SegmentWalk:
             return REFINE
         d = self.clearance(poses)
         if d <= 0.0:
-            for nm, P in zip(names, poses, strict=True):
-                c.world.set_group_poses(nm, P)
-            pair = c.world.contacts(groups=names, max_pairs=1)
-            return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
-                f"at {t:.4f} of the segment: collision"
+            return f"at {t:.4f} of the segment: {self.blocked(poses)}"
         verdict = certify_step(sweep, self.d, d, depth, self.max_depth)
         if verdict is REFINE:
             return REFINE
         if verdict is not None:
+            self.reason = "not_certified"
             return f"at {t:.4f} of the segment: {verdict}"
         self.x, self.signs, self.poses, self.d = xs, signs, poses, d
         return None
+
+    def blocked(self, poses: list[np.ndarray]) -> str:
+        """What touches (or comes within the clearance) at ``poses``, counted by pair; the words for the message."""
+        c = self.checker
+        for nm, P in zip(self.names, poses, strict=True):
+            c.world.set_group_poses(nm, P)
+        pairs = c.world.contacts(groups=self.names, max_pairs=1)
+        self.reason = "collision"
+        if not pairs:
+            near = c.world.clearance(groups=self.names)
+            if near.pair is None:
+                return "collision"
+            pairs = [near.pair]
+            if near.distance > 0.0:
+                self.reason = "clearance"
+        c.rejections.pair(*pairs[0], motion=True)
+        return f"{'collision' if self.reason == 'collision' else 'closer than the clearance:'} " \
+               f"{pairs[0][0]} - {pairs[0][1]}"
