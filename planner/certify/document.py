@@ -16,10 +16,12 @@ Schema (version 1)::
           "operational": ["platform.x", ...],   # labels of X_op
           "variables": [{"name": "x0", "label": "leg1_s.rx", "kind": "passive"}, ...],
           "thresholds": {"N": ..., "A": ..., "B": ...},
+          "clearance": 0.0,                     # its safety distance, scene unit
           "steps": [{"t": 0.0, "x_op": [...],
                      "q": {"x0": ..., ...},     # every variable, robot base frame, robot unit / rad
                      "sigma": {"N": ..., "A": ..., "B": ...},
-                     "clearance": ...}, ...]   # scene unit
+                     "clearance": ...,          # scene unit
+                     "closest": ["a", "b"]}, ...]  # the pair of shapes at that clearance
       }, ...],
       "validation": {"ok": true, "factor": 10, "checked_states": ..., "problems": [...],
                      "min_sigma": {...}, "min_clearance": ...}
@@ -79,6 +81,7 @@ def _robot_entry(steps: RobotSteps) -> dict:
         "operational": list(r.operational_labels),
         "variables": [{"name": v.name, "label": v.label, "kind": v.kind.value} for v in m.variables],
         "thresholds": dict(r.thresholds),
+        "clearance": r.clearance,
         "steps": [
             {
                 "t": float(t),
@@ -86,11 +89,17 @@ def _robot_entry(steps: RobotSteps) -> dict:
                 "q": {v.name: float(q[v.index]) for v in m.variables},
                 "sigma": {key: float(sigma[key]) for key in "NAB"},
                 "clearance": float(clearance),
+                "closest": list(pair) if pair else None,
             }
-            for t, x_op, q, sigma, clearance in zip(steps.t, steps.x_op, steps.q, steps.sigma, steps.clearance,
-                                                    strict=True)
+            for t, x_op, q, sigma, clearance, pair in zip(steps.t, steps.x_op, steps.q, steps.sigma,
+                                                          steps.clearance, _pairs(steps), strict=True)
         ],
     }
+
+
+def _pairs(steps: RobotSteps) -> list:
+    """The closest pair per step (None where it was not recorded)."""
+    return steps.closest if len(steps.closest) == len(steps.t) else [None] * len(steps.t)
 
 
 def trajectory_document(scene: Scene, robots: list[dict], *, found: bool, header: dict, timings: dict,

@@ -39,6 +39,9 @@ class PlanOutcome:
     """Wall times [s]."""
     checker: SceneChecker | None = None
     """The validity checker used (its counters hold the statistics)."""
+    search_diagnosis: dict | None = None
+    """When the search found no path: what it rejected and why, the blocking pairs, how
+    close it came (:func:`planner.planning.diagnosis.search_diagnosis`)."""
 
 
 def plan_scene(
@@ -122,7 +125,8 @@ def certified_outcome(scene: Scene, candidate: PlanCandidate, *, factor: int = 1
     """
     c = candidate
     if not c.found:
-        return PlanOutcome(False, c.message, c.diagnosis, result=c.result, checker=c.checker, timings=c.timings)
+        return PlanOutcome(False, c.message, c.diagnosis, result=c.result, checker=c.checker, timings=c.timings,
+                           search_diagnosis=c.search_diagnosis)
     t2 = time.perf_counter()
 
     def validation_progress(i: int, n: int) -> None:

@@ -27,14 +27,18 @@ class RobotSteps:
     """Scaled sigma of N, A, B per step."""
     clearance: list[float] = field(default_factory=list)
     """Smallest clearance of the whole scene per step [scene unit]."""
+    closest: list[tuple[str, str] | None] = field(default_factory=list)
+    """The pair of shapes at that clearance, per step."""
 
-    def add(self, t: float, x_op: np.ndarray, solution: JointSolution, clearance: float) -> None:
+    def add(self, t: float, x_op: np.ndarray, solution: JointSolution, clearance: float,
+            closest: tuple[str, str] | None = None) -> None:
         """Append the state at time ``t``."""
         self.t.append(t)
         self.x_op.append(x_op)
         self.q.append(solution.x)
         self.sigma.append(solution.sigma)
         self.clearance.append(clearance)
+        self.closest.append(closest)
 
 
 @dataclass
@@ -61,3 +65,6 @@ class PlanCandidate:
     """Search statistics for the trajectory document."""
     started: float = 0.0
     """``time.perf_counter()`` when planning started (for the total time)."""
+    search_diagnosis: dict | None = None
+    """When the search found no path: what it rejected, what blocked it, how close it came
+    (:func:`planner.planning.diagnosis.search_diagnosis`)."""

@@ -16,6 +16,7 @@ from ..scene import Scene
 from ..validity import SceneChecker
 from . import search
 from .candidate import PlanCandidate, RobotSteps
+from .diagnosis import search_diagnosis
 from .spaces import RobotSpace
 from .tasks import SPEED, STEP, SearchRequest, diagnose_tasks, scene_spaces, task_vector
 
@@ -47,11 +48,16 @@ def search_joint(scene: Scene, request: SearchRequest, *, robots: list[str] | No
     if diagnosis:
         return PlanCandidate(False, message, diagnosis, checker=checker, timings=timings)
     spaces, scales = scene_spaces(moving)
+    checker.rejections.clear()
+    motions = checker.n_motion_checks
     result = _search(checker, request, spaces, scales, start, goal)
     timings["planning_s"] = result.planning_time
     timings["simplify_s"] = result.simplify_time
     if not result.found:
-        return PlanCandidate(False, result.message, result=result, checker=checker, timings=timings)
+        diagnosis = search_diagnosis(checker.rejections, result, moving, scales, result.stats.validity_checks,
+                                     checker.n_motion_checks - motions)
+        return PlanCandidate(False, result.message, result=result, checker=checker, timings=timings,
+                             search_diagnosis=diagnosis)
     steps = joint_steps(checker, result.interpolate(STEP) * scales)
     stats = {"validity_checks": checker.n_checks, "motion_checks": checker.n_motion_checks,
              "vertices": result.stats.vertices, "ompl_status": result.stats.ompl_status}
@@ -112,8 +118,8 @@ def joint_steps(checker: SceneChecker, dense: np.ndarray) -> list[RobotSteps]:
         sols = checker.solve_all(x, None if sols_prev is None else [s.x for s in sols_prev])
         for r, s in zip(checker.moving, sols, strict=True):
             checker.pose_robot(r.name, s.x)
-        clearance = checker.world.clearance().distance
+        clearance = checker.world.clearance()
         for i, s in enumerate(sols):
-            steps[i].add(float(times[k]), parts[k][i], s, clearance)
+            steps[i].add(float(times[k]), parts[k][i], s, clearance.distance, clearance.pair)
         sols_prev = sols
     return steps

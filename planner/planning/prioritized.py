@@ -91,6 +91,7 @@ from ..scene import Scene, SceneRobot
 from ..validity import JointSolution, SceneChecker
 from . import search
 from .candidate import PlanCandidate, RobotSteps
+from .diagnosis import search_diagnosis
 from .space_time import TIME_WEIGHT, SpaceTimeChecker, TimedPath
 from .spaces import Coordinate, RobotSpace
 from .tasks import SPEED, STEP, SearchRequest, diagnose_tasks, scene_spaces, task_vector
@@ -229,8 +230,10 @@ class _PrioritizedRun:
         names = [r.name for r in self.robots]
         return f"robot {self.robots[k].name!r} ({k + 1} of {len(self.robots)} in the planning order {names})"
 
-    def failure(self, message: str, result: search.PlanResult | None = None) -> PlanCandidate:
-        return PlanCandidate(False, message, result=result, checker=self.checker, timings=self.timings)
+    def failure(self, message: str, result: search.PlanResult | None = None,
+                diagnosis: dict | None = None) -> PlanCandidate:
+        return PlanCandidate(False, message, result=result, checker=self.checker, timings=self.timings,
+                             search_diagnosis=diagnosis)
 
     def plan_robot(self, k: int) -> PlanCandidate | None:
         """Plan robot k among the earlier ones; None when its timed path was added, else the failure."""
@@ -253,7 +256,9 @@ class _PrioritizedRun:
             self.n_motion += st.n_motion_checks
             self.timings.update(planning_s=self.planning_s, simplify_s=self.simplify_s,
                                 total_s=time.perf_counter() - self.t0)
-            return self.failure(f"{label} could not be planned: {result.message}", result)
+            diagnosis = search_diagnosis(st.rejections, result, [sr], np.r_[scales, 1.0 / TIME_WEIGHT],
+                                         result.stats.validity_checks, st.n_motion_checks, timed=True)
+            return self.failure(f"{label} could not be planned: {result.message}", result, diagnosis)
         ys = np.array(result.path, dtype=float)
         if not np.allclose(ys[-1], goal, rtol=0, atol=1e-9):
             return self.failure(f"{label} could not be planned: the path does not end at the goal "
@@ -366,8 +371,8 @@ def prioritized_steps(checker: SceneChecker, tasked: Sequence[SceneRobot],
             sols[r.name] = (x, s)
             prev[r.name] = s.x
             checker.pose_robot(r.name, s.x)
-        clearance = checker.world.clearance().distance
+        clearance = checker.world.clearance()
         for r in tasked:
             x, s = sols[r.name]
-            steps[r.name].add(float(t), x, s, clearance)
+            steps[r.name].add(float(t), x, s, clearance.distance, clearance.pair)
     return [steps[r.name] for r in tasked]

@@ -54,7 +54,7 @@ from ..exceptions import PlanningError
 from . import spaces
 from .spaces import Layout, OmplSpace, RobotSpace, as_spaces, checked_count, checked_number, interpolate_path
 
-__all__ = ["OPTIMIZING_PLANNERS", "PLANNERS", "PlanResult", "PlanStats", "SearchSettings", "plan"]
+__all__ = ["OPTIMIZING_PLANNERS", "PLANNERS", "Approach", "PlanResult", "PlanStats", "SearchSettings", "plan"]
 
 PLANNERS = ("RRTConnect", "RRT", "RRTstar", "BITstar", "PRM", "KPIECE1")
 """Planner names accepted by :func:`plan`."""
@@ -69,6 +69,9 @@ _KPIECE_TOLERANCE_FRACTION = 0.01
 """KPIECE1's default goal tolerance, as a fraction of the space's maximum extent."""
 
 _PROGRESS_PERIOD = 0.2  # [s] minimum wall time between two progress calls
+
+_MAX_APPROACH_VERTICES = 200_000
+"""At most this many explored states are read back to say how close a failed search came."""
 
 
 # --------------------------------------------------------------------------- settings
@@ -226,6 +229,23 @@ class _Callbacks:
 
 # --------------------------------------------------------------------------- result
 
+@dataclass(frozen=True, eq=False)
+class Approach:
+    """How close a search that found no path came to the goal (distances in the space's metric)."""
+
+    goal_distance: float
+    """Distance from the goal of the explored state nearest to it."""
+    nearest: np.ndarray
+    """That state, (n,)."""
+    tree_gap: float | None = None
+    """Bidirectional planners: the smallest distance between a state of the start tree and one of the
+    goal tree; None otherwise."""
+    tree_points: tuple[np.ndarray, np.ndarray] | None = None
+    """The two states attaining ``tree_gap`` (start tree, goal tree)."""
+    explored: int = 0
+    """Explored states read back."""
+
+
 @dataclass(frozen=True)
 class PlanStats:
     """Counts of one planning run (the planner's search only, not the re-checks)."""
@@ -271,6 +291,8 @@ class PlanResult:
     cost: float | None = None
     """Objective value of ``path`` when found: its length (OMPL distance) or its largest
     state cost."""
+    approach: Approach | None = None
+    """When no path was found: how close the search came (None if it explored nothing)."""
 
     @property
     def waypoints(self) -> np.ndarray:
@@ -482,6 +504,7 @@ class _Search:
     vertices: int | None
     limit: str
     explored: str
+    approach: Approach | None = None
 
 
 class _Report:
@@ -494,10 +517,10 @@ class _Report:
         self.empty = np.empty((0, layout.n))
 
     def result(self, found, exact, path, message, *, planning_time=0.0, simplify_time=0.0, status="",
-               vertices=None, cost=None) -> PlanResult:
+               vertices=None, cost=None, approach=None) -> PlanResult:
         stats = PlanStats(self.calls.counts[0], self.calls.counts[1], vertices, status)
         return _result(found=found, exact=exact, path=path, message=message, planning_time=planning_time,
-                       simplify_time=simplify_time, stats=stats, cost=cost, **self.common)
+                       simplify_time=simplify_time, stats=stats, cost=cost, approach=approach, **self.common)
 
     def after_search(self, search: _Search, found, exact, path, message, *, simplify_time=0.0,
                      cost=None) -> PlanResult:
@@ -505,7 +528,7 @@ class _Report:
         self.calls.counts[:] = search.counts
         return self.result(found, exact, path, message, planning_time=search.planning_time,
                            simplify_time=simplify_time, status=search.status_text, vertices=search.vertices,
-                           cost=cost)
+                           cost=cost, approach=None if found else search.approach)
 
 
 def _plan(layout: Layout, is_state_valid, check_motion, x_start: np.ndarray, x_goal: np.ndarray,
@@ -582,10 +605,13 @@ class _Run:
         if calls.check_motion is None:
             search_counts[1] = si.getMotionValidator().getCheckedMotionCount()
         vertices = None
+        approach = None
         if name != "BITstar":  # BITstar's getPlannerData keeps the space information alive forever
             data = ob.PlannerData(si)
             ss.getPlannerData(data)
             vertices = data.numVertices()
+            if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:
+                approach = _approach(data, calls.to_vector, self.x_goal)
             del data
         budget_hit = max_checks is not None and search_counts[0] >= max_checks
         limit = f"the budget of {max_checks} validity checks" if budget_hit else f"{self.settings.time_limit:g} s"
@@ -594,7 +620,7 @@ class _Run:
         else:
             explored = f"after {vertices} states explored ({search_counts[0]} validity checks)"
         return _Search(status.asString(), status.getStatus(), planning_time, search_counts, vertices, limit,
-                       explored)
+                       explored, approach)
 
     def no_solution(self, search: _Search) -> PlanResult:
         """The result of a search without an exact solution (with the closest approach when OMPL has one)."""
@@ -699,6 +725,33 @@ class _Run:
                 f"the motion to the exact goal is invalid"
             )
         return vectors, states
+
+
+def _approach(data, to_vector, x_goal: np.ndarray) -> Approach | None:
+    """How close the explored states came to the goal, and (two trees) to each other; distances Euclidean.
+
+    RRTConnect tags the states of its start tree 1 and those of its goal tree 2.
+    """
+    n = data.numVertices()
+    if n == 0:
+        return None
+    stride = max(1, math.ceil(n / _MAX_APPROACH_VERTICES))
+    idx = range(0, n, stride)
+    vertices = [data.getVertex(i) for i in idx]
+    X = np.array([to_vector(v.getState()) for v in vertices])
+    tags = np.array([v.getTag() for v in vertices])
+    start_tree = X[tags != 2] if np.any(tags == 2) else X
+    d = np.linalg.norm(start_tree - x_goal, axis=1)
+    k = int(np.argmin(d))
+    gap, points = None, None
+    if np.any(tags == 1) and np.any(tags == 2):
+        from scipy.spatial import cKDTree
+
+        goal_tree = X[tags == 2]
+        dist, j = cKDTree(goal_tree).query(X[tags == 1])
+        i = int(np.argmin(dist))
+        gap, points = float(dist[i]), (X[tags == 1][i].copy(), goal_tree[int(j[i])].copy())
+    return Approach(float(d[k]), start_tree[k].copy(), gap, points, len(X))
 
 
 class _PathChecks:

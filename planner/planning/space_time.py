@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scene import SceneRobot
-from ..validity import REFINE, JointSolution, SceneChecker, bisect_walk, certify_step, sweep_bound
+from ..validity import REFINE, JointSolution, Rejections, SceneChecker, bisect_walk, certify_step, sweep_bound
 from .tasks import SPEED
 
 V_MAX = 2.0 * SPEED
@@ -96,6 +96,11 @@ class SpaceTimeChecker:
         self._posed_at: dict[str, float] = {}
         self.n_checks = 0
         self.n_motion_checks = 0
+        self.rejections = Rejections()
+        """What the search of this robot refused, by reason."""
+        # the largest clearance robot k's pairs may be held to (conservative for the motion bound)
+        self.need = max([checker.clearance_of[robot.name]]
+                        + [c for n, c in checker.clearance_of.items() if n != robot.name])
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, y: np.ndarray) -> tuple[np.ndarray, float]:
@@ -117,16 +122,33 @@ class SpaceTimeChecker:
             self._posed_at[p.name] = t
 
     def collides(self, t: float, poses: np.ndarray) -> bool:
-        """Whether robot k, posed at ``poses``, touches anything with the earlier robots at time t."""
+        """Whether robot k, posed at ``poses``, touches anything (or comes within a clearance) at time t."""
         self.pose_earlier(t)
         self.checker.world.set_group_poses(self.name, poses)
-        return self.checker.world.in_collision(self.groups)
+        return self.checker.world.in_collision(self.groups) or (
+            self.need > 0.0 and self.checker.clearance_violation(self.name) is not None)
 
     def clearance(self, t: float, poses: np.ndarray) -> float:
-        """Robot k's clearance (<= 0: contact) to everything, with the earlier robots at time t."""
+        """Robot k's clearance (<= 0: contact) to everything, with the earlier robots at time t.
+
+        With safety distances: what is left beyond the largest clearance its pairs may need.
+        """
         self.pose_earlier(t)
         self.checker.world.set_group_poses(self.name, poses)
-        return self.checker.world.clearance(self.groups).distance
+        return self.checker.world.clearance(self.groups).distance - self.need
+
+    def count_collision(self, x: np.ndarray) -> None:
+        """Count a state refused by :meth:`collides` (the world posed as it left it), with the pair."""
+        world = self.checker.world
+        pairs = world.contacts(self.groups, max_pairs=1)
+        if pairs:
+            self.rejections.state(self.name, "collision", x)
+            self.rejections.pair(*pairs[0])
+            return
+        violation = self.checker.clearance_violation(self.name)
+        self.rejections.state(self.name, "clearance", x)
+        if violation is not None:
+            self.rejections.pair(*violation[0])
 
     def contacts(self, t: float, x: np.ndarray) -> list[str]:
         """Every reason why robot k is invalid at (x, t), for people."""
@@ -137,6 +159,11 @@ class SpaceTimeChecker:
         self.pose_earlier(t)
         self.checker.world.set_group_poses(self.name, self.checker.shape_poses(self.name, s.x))
         reasons += [f"collision: {a} touches {b}" for a, b in self.checker.world.contacts(self.groups, max_pairs=10)]
+        violation = self.checker.clearance_violation(self.name) if self.need > 0.0 and not reasons else None
+        if violation is not None:
+            (a, b), d, need = violation
+            unit = self.checker.scene.length_unit
+            reasons.append(f"clearance: {a} - {b} {d:.4g} {unit} apart, closer than the clearance {need:g} {unit}")
         return reasons
 
     # -- states -------------------------------------------------------------------------------
@@ -146,8 +173,12 @@ class SpaceTimeChecker:
         x, t = self.split(y)
         s = self.rc.solve(x)
         if s.problem or not s.converged:
+            self.rejections.state(self.name, self.rc.reason_of(s), x)
             return False
-        return not self.collides(t, self.checker.shape_poses(self.name, s.x))
+        if self.collides(t, self.checker.shape_poses(self.name, s.x)):
+            self.count_collision(x)
+            return False
+        return True
 
     # -- motions ------------------------------------------------------------------------------
     def check_motion(self, y0: np.ndarray, y1: np.ndarray) -> bool:
@@ -157,30 +188,37 @@ class SpaceTimeChecker:
     def motion_problem(self, y0: np.ndarray, y1: np.ndarray, *, max_depth: int = 12) -> str | None:
         """None when the motion y0 -> y1 is valid, else what is wrong and where (fraction of the motion)."""
         self.n_motion_checks += 1
+        problem, reason = self._motion_problem(y0, y1, max_depth)
+        if problem is not None:
+            self.rejections.motion(reason)
+        return problem
+
+    def _motion_problem(self, y0: np.ndarray, y1: np.ndarray, max_depth: int) -> tuple[str | None, str]:
+        """(what is wrong with the motion y0 -> y1 or None, its MOTION_REASONS entry)."""
         x0, t0 = self.split(y0)
         x1, t1 = self.split(y1)
         if not t1 > t0:
-            return f"time does not increase ({t0:.6g} s -> {t1:.6g} s)"
+            return f"time does not increase ({t0:.6g} s -> {t1:.6g} s)", "time"
         dist = float(np.linalg.norm((x1 - x0) / self.scales))
         if dist > V_MAX * (t1 - t0) * (1 + 1e-9):
-            return f"too fast: {dist / (t1 - t0):.4g} > {V_MAX:g} (scaled units per second)"
+            return f"too fast: {dist / (t1 - t0):.4g} > {V_MAX:g} (scaled units per second)", "speed"
         start = self.rc.solve(x0)
         if start.problem or not start.converged:
-            return f"at 0: {start.problem}"
+            return f"at 0: {start.problem}", "state"
         step = self.checker.operational_step()
         overlap = max(0.0, min(t1, self.moving_until) - t0)
         n = max(1, math.ceil(dist / step), math.ceil(overlap * self.earlier_speed / step))
         walk = _SpaceTimeWalk(self, x0, x1, t0, t1, start, still=dist == 0.0, max_depth=max_depth)
         if walk.d <= 0.0:
-            return "at 0: collision"
+            return "at 0: collision", "clearance" if self.need > 0.0 else "collision"
         problem = bisect_walk(n, walk.step)
         if problem is not None:
-            return problem
+            return problem, walk.reason
         if not walk.still:
             fresh = self.rc.solve(x1)
             if not fresh.converged or not self.rc.same_branch(fresh.x, walk.prev.x):
-                return "the solution continued along the motion differs from a fresh solve at its end"
-        return None
+                return "the solution continued along the motion differs from a fresh solve at its end", "branch_jump"
+        return None, ""
 
 
 class _SpaceTimeWalk:
@@ -194,6 +232,7 @@ class _SpaceTimeWalk:
         self.prev_k = st.checker.shape_poses(st.name, start.x)
         self.prev_e = st.earlier_poses(t0, only_moving=True)
         self.d = st.clearance(t0, self.prev_k)
+        self.reason = "state"
 
     def step(self, f: float, depth: int) -> str | None:
         """Check the state at fraction ``f`` of the motion against the last accepted one."""
@@ -204,8 +243,10 @@ class _SpaceTimeWalk:
         else:
             s = st.rc.solve(self.x0 + f * (self.x1 - self.x0), self.prev.x)
             if s.problem or not s.converged:
+                self.reason = "state"
                 return f"at {f:.4f} of the motion (t = {t:.4g} s): {s.problem}"
             if any(a and b and a != b for a, b in zip(self.prev.det_signs, s.det_signs, strict=True)):
+                self.reason = "singularity_crossed"
                 return f"at {f:.4f} of the motion: det A or det B changes sign: a singularity is crossed"
             poses_k = st.checker.shape_poses(st.name, s.x)
         poses_e = {p.name: st.checker.shape_poses(p.name, p.q_at(t)) for p in st.earlier if p.name in self.prev_e}
@@ -216,12 +257,20 @@ class _SpaceTimeWalk:
         d = st.clearance(t, poses_k)
         if d <= 0.0:
             pair = st.checker.world.contacts(st.groups, max_pairs=1)
-            what = f"collision {pair[0][0]} - {pair[0][1]}" if pair else "collision"
+            self.reason = "collision" if pair or st.need == 0.0 else "clearance"
+            if not pair:
+                near = st.checker.world.clearance(st.groups).pair
+                pair = [near] if near else []
+            if pair:
+                st.rejections.pair(*pair[0], motion=True)
+            what = f"{'collision' if self.reason == 'collision' else 'closer than the clearance:'} " \
+                   f"{pair[0][0]} - {pair[0][1]}" if pair else "collision"
             return f"at {f:.4f} of the motion (t = {t:.4g} s): {what}"
         verdict = certify_step(own + others, self.d, d, depth, self.max_depth)
         if verdict is REFINE:
             return REFINE
         if verdict is not None:
+            self.reason = "not_certified"
             return f"at {f:.4f} of the motion (t = {t:.4g} s): {verdict}"
         self.prev, self.prev_k, self.d = s, poses_k, d
         self.prev_e = {name: P for name, P in poses_e.items() if t < st.ends[name]}

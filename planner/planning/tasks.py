@@ -13,12 +13,15 @@ import numpy as np
 
 from ..scene import Scene, SceneRobot
 from ..validity import SceneChecker
+from .search import OPTIMIZING_PLANNERS
 from .spaces import Coordinate, RobotSpace
 
 SPEED = 0.25
 """Speed of the time parameterisation: characteristic lengths (or rad) per second."""
 STEP = 0.02
 """Spacing of the trajectory's steps in the scaled operational space."""
+MARGIN_PLANNER = "RRTstar"
+"""The planner of the margin objective when neither the call nor the scene names an optimizing one."""
 
 
 @dataclass(frozen=True)
@@ -45,14 +48,22 @@ class SearchRequest:
                   seed: int | None = None, simplify: bool | None = None, objective: str | None = None,
                   progress: Callable[[str, float, int], None] | None = None,
                   verbose: bool = False) -> SearchRequest:
-        """The request with every option left None taken from ``scene.planning``."""
+        """The request with every option left None taken from ``scene.planning``.
+
+        The margin objective needs an optimizing planner: when none is asked for and the
+        scene's is not one, :data:`MARGIN_PLANNER` is used.
+        """
         settings = scene.planning
+        objective = objective or settings.objective
+        chosen = planner or settings.planner
+        if objective == "margin" and planner is None and chosen not in OPTIMIZING_PLANNERS:
+            chosen = MARGIN_PLANNER  # the scene's planner ignores objectives: take one that optimizes
         return cls(
-            planner=planner or settings.planner,
+            planner=chosen,
             time_limit=settings.time if time_limit is None else time_limit,
             seed=settings.seed if seed is None else seed,
             simplify=settings.simplify if simplify is None else simplify,
-            objective=objective or settings.objective,
+            objective=objective,
             progress=progress,
             verbose=verbose,
         )
