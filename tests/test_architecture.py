@@ -43,7 +43,7 @@ ROOMS: dict[str, tuple[tuple[str, ...], ...]] = {
         ("playback",),
         ("studies",),
         ("export",),
-        ("commands",),
+        ("commands", "__main__"),  # __main__: ``python -m planner`` runs the command line
     ),
 }
 """Per package, its rooms in data-flow order; a room is the top-level modules or subpackages it holds.

@@ -20,6 +20,7 @@ import pytest
 import umsgpack
 from scipy.spatial.transform import Rotation
 
+from planner.exceptions import PlannerError
 from planner.playback import (
     AnimationError,
     Keyframes,
@@ -178,7 +179,8 @@ def test_recording_and_html_contain_every_shape_path():
         for shape in shapes:
             assert f"/meshcat/{shape.path}/geometry" in object_paths
             assert f"/meshcat/{shape.path}" in posed_paths
-    assert record_scene(shapes, {"obstacles/table": np.eye(4)}, kf).count("<script") == 2
+    # the viewer script, the recorded commands, the overlay (camera, labels, legend, clock)
+    assert record_scene(shapes, {"obstacles/table": np.eye(4)}, kf).count("<script") == 3
 
 
 def test_html_is_self_contained():
@@ -439,8 +441,8 @@ def test_write_html_failure_keeps_the_old_file(tmp_path, monkeypatch):
 
 
 def test_write_html_missing_directory(tmp_path):
-    """Writing into a directory that does not exist names that directory."""
-    with pytest.raises(FileNotFoundError, match="directory .*nowhere does not exist"):
+    """Writing into a folder that does not exist is a planner error naming that folder."""
+    with pytest.raises(PlannerError, match="folder '.*nowhere' does not exist"):
         write_html(tmp_path / "nowhere" / "scene.html", "x")
 
 

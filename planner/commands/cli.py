@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import logging
+import os
 import sys
 
 from kinematics import KinematicsError
 
 from ..exceptions import PlannerError
 
-COMMANDS = ("inspect", "move", "check", "plan", "validate", "animate", "map")
+COMMANDS = ("inspect", "move", "check", "show", "plan", "validate", "animate", "map")
 """Subcommands, each a module ``planner.commands.<name>`` with ``add_arguments`` and ``run``."""
 
 
@@ -30,6 +32,10 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
         prog="parakin",
         description="Design, analyse and plan the motion of parallel robots.",
     )
+    parser.add_argument("--version", action="version", version=f"parakin {version()}")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="print only errors and the documents asked for (--json); the exit status tells the "
+                             "outcome")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     modules = {}
     for name in COMMANDS:
@@ -42,25 +48,48 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
     return parser, modules
 
 
+def version() -> str:
+    """The installed distribution's version."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("parakin")
+    except PackageNotFoundError:  # pragma: no cover - run from a source tree that is not installed
+        return "unknown (not installed)"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``parakin`` console script; returns the exit status."""
     parser, modules = build_parser()
     args = parser.parse_args(argv)
-    # long one-off work (compiling kernels) says so on stderr
+    # long one-off work (compiling kernels) says so on stderr, unless --quiet
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(message)s"))
     log = logging.getLogger("kinematics")
     if not log.handlers:
         log.addHandler(handler)
-        log.setLevel(logging.INFO)
+    log.setLevel(logging.WARNING if args.quiet else logging.INFO)
+    quiet = args.quiet and not getattr(args, "json", False)
     try:
-        return int(modules[args.command].run(args) or 0)
+        with _silenced(quiet):
+            return int(modules[args.command].run(args) or 0)
     except (KinematicsError, PlannerError) as e:
         print(f"parakin {args.command}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"parakin {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+@contextlib.contextmanager
+def _silenced(quiet: bool):
+    """Standard output discarded while ``quiet`` (errors still reach stderr)."""
+    if not quiet:
+        yield
+        return
+    with open(os.devnull, "w", encoding="utf-8") as null, contextlib.redirect_stdout(null):
+        yield
 
 
 if __name__ == "__main__":

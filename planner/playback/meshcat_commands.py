@@ -18,6 +18,7 @@ import umsgpack
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from .overlay import ViewSpec
 from .visuals import AnimationError, Keyframes, ShapeKind, VisualShape, check_rigid, frame_times
 
 with warnings.catch_warnings():
@@ -27,7 +28,8 @@ with warnings.catch_warnings():
     import meshcat.geometry as mg
 
 __all__ = [
-    "PackedAnimation", "PreparedScene", "RecordingWindow", "prepare_scene", "send_scene", "viewer_js", "visualizer",
+    "PackedAnimation", "PreparedScene", "RecordingWindow", "prepare_scene", "send_scene", "viewer_js",
+    "viewer_js_path", "visualizer",
 ]
 
 # meshcat's msgpack codec (msgpack-lite) maps extension type 0x18 to a Float64Array.
@@ -248,12 +250,21 @@ def _draw_shape(vis: meshcat.Visualizer, shape: VisualShape) -> None:
         raise AssertionError(kind)
 
 
-def send_scene(vis: meshcat.Visualizer, scene: PreparedScene, *, play: bool, loop: bool) -> None:
+def send_scene(vis: meshcat.Visualizer, scene: PreparedScene, *, play: bool, loop: bool,
+               view: ViewSpec | None = None) -> None:
+    """Draw the shapes, pose them, load the animation; with ``view``, scale the grid and hand the page the spec."""
     for shape in scene.shapes:
         _draw_shape(vis, shape)
         vis[shape.path].set_transform(scene.initial_poses.get(shape.path, np.eye(4)))
     if scene.animation is not None:
         vis.set_animation(scene.animation, play=play, repetitions=float("inf") if loop else 1)
+    if view is not None:
+        T = view.grid_transform()
+        vis["/Grid"].set_transform(T)
+        axes = T.copy()
+        axes[:3, 3] = 0.0
+        vis["/Axes"].set_transform(axes)
+        vis["/parakin"].set_property("parakin_view", view.as_dict())
 
 
 class RecordingWindow:
@@ -266,10 +277,15 @@ class RecordingWindow:
         self.commands.append(command.lower())
 
 
+def viewer_js_path() -> Path:
+    """The file of meshcat's viewer script (three.js and the viewer, offline)."""
+    return Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+
+
 @functools.cache
 def viewer_js() -> str:
-    js_path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
-    return js_path.read_text(encoding="utf-8")
+    """meshcat's viewer script, to inline in a self-contained page."""
+    return viewer_js_path().read_text(encoding="utf-8")
 
 
 def visualizer(window: Any) -> meshcat.Visualizer:

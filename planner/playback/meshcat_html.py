@@ -14,10 +14,16 @@ from typing import Any
 import umsgpack
 from numpy.typing import ArrayLike
 
+from ..exceptions import PlannerError
 from .meshcat_commands import RecordingWindow, prepare_scene, send_scene, viewer_js, visualizer
+from .overlay import OVERLAY_JS, ViewSpec
 from .visuals import Keyframes, VisualShape
 
-__all__ = ["Recording", "record", "record_scene", "write_html"]
+__all__ = ["OutputError", "Recording", "record", "record_scene", "write_html"]
+
+
+class OutputError(PlannerError, FileNotFoundError):
+    """An output file cannot be written where it was asked for."""
 
 _HTML_HEAD = """<!DOCTYPE html>
 <html>
@@ -51,6 +57,9 @@ COMMANDS
   }
 })();
 </script>
+<script>
+OVERLAY
+</script>
 </body>
 </html>
 """
@@ -71,7 +80,7 @@ class Recording:
             _HTML_HEAD.format(title=html_lib.escape(title))
             + viewer_js()
             + "\n"
-            + _HTML_TAIL.replace("COMMANDS", blobs)
+            + _HTML_TAIL.replace("COMMANDS", blobs).replace("OVERLAY", OVERLAY_JS)
         )
 
 
@@ -83,6 +92,7 @@ def record(
     *,
     loop: bool = True,
     play: bool = True,
+    view: ViewSpec | None = None,
 ) -> Recording:
     """Record the meshcat commands drawing `shapes` and animating them, without a server.
 
@@ -102,6 +112,8 @@ def record(
         fps: Sampling rate of the recorded animation [1/s].
         loop: Repeat the animation forever (otherwise it plays once).
         play: Start playing when the page loads.
+        view: Camera, labels, legend and clock of the page (:mod:`planner.playback.overlay`);
+            None keeps meshcat's default camera.
 
     Returns:
         The recording; `Recording.html()` gives the page.
@@ -111,7 +123,7 @@ def record(
     """
     scene = prepare_scene(shapes, static_poses, keyframes, fps)
     window = RecordingWindow()
-    send_scene(visualizer(window), scene, play=play, loop=loop)
+    send_scene(visualizer(window), scene, play=play, loop=loop, view=view)
     return Recording(tuple(window.commands))
 
 
@@ -124,9 +136,10 @@ def record_scene(
     loop: bool = True,
     play: bool = True,
     title: str = "parakin",
+    view: ViewSpec | None = None,
 ) -> str:
     """Self-contained HTML page of the scene and its animation; see `record`."""
-    return record(shapes, static_poses, keyframes, fps, loop=loop, play=play).html(title)
+    return record(shapes, static_poses, keyframes, fps, loop=loop, play=play, view=view).html(title)
 
 
 def write_html(path: str | os.PathLike[str], html: str) -> Path:
@@ -142,7 +155,8 @@ def write_html(path: str | os.PathLike[str], html: str) -> Path:
     target = Path(path)
     directory = target.parent
     if not directory.is_dir():
-        raise FileNotFoundError(f"cannot write {target}: directory {directory} does not exist")
+        raise OutputError(f"cannot write {target}: folder {str(directory)!r} does not exist "
+                          f"(create it, or give a file in an existing folder)")
     mode = target.stat().st_mode & 0o777 if target.exists() else 0o644
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import atexit
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -20,7 +21,8 @@ import zmq
 from numpy.typing import ArrayLike
 
 from ..exceptions import PlannerError
-from .meshcat_commands import PackedAnimation, prepare_scene, send_scene, visualizer
+from .meshcat_commands import PackedAnimation, prepare_scene, send_scene, viewer_js_path, visualizer
+from .overlay import OVERLAY_JS, ViewSpec
 from .visuals import Keyframes, VisualShape
 
 __all__ = ["LiveViewer", "ViewerError"]
@@ -33,21 +35,64 @@ class ViewerError(PlannerError, RuntimeError):
 # Runs meshcat's server in a child process that exits as soon as its stdin reaches end of
 # file, i.e. when the parent closes the pipe or dies in any way (even SIGKILL). meshcat's
 # own launcher starts the server in a new session and leaks it when the parent is killed.
+# The page it serves is meshcat's with the overlay script of planner.playback.overlay: its
+# folder (argv[1], made by the parent) replaces meshcat's viewer folder.
 _SERVER_BOOTSTRAP = """
-import os, sys, threading
+import os, shutil, sys, threading
+
+page = sys.argv[1]
 
 def _exit_with_parent():
     try:
         while os.read(0, 4096):
             pass
     finally:
+        shutil.rmtree(page, ignore_errors=True)
         os._exit(0)
 
 threading.Thread(target=_exit_with_parent, daemon=True).start()
 sys.argv = ["meshcat-server"]
-from meshcat.servers.zmqserver import main
-main()
+import meshcat.servers.zmqserver as server
+server.VIEWER_ROOT = page
+server.main()
 """
+
+_LIVE_PAGE = """<!DOCTYPE html>
+<html>
+<head>
+<meta charset="utf-8">
+<title>parakin</title>
+<style>
+body { margin: 0; }
+#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; }
+</style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+<script type="text/javascript" src="main.min.js"></script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+try { viewer.connect(); } catch (e) { console.info("Not connected to the meshcat server: ", e); }
+</script>
+<script>
+OVERLAY
+</script>
+</body>
+</html>
+"""
+
+
+def _page_folder() -> str:
+    """A folder holding the live page: meshcat's viewer script (linked) and its page with the overlay."""
+    folder = tempfile.mkdtemp(prefix="parakin-viewer-")
+    js = viewer_js_path()
+    try:
+        os.symlink(js, os.path.join(folder, js.name))
+    except OSError:  # no symbolic links here: copy it
+        shutil.copyfile(js, os.path.join(folder, js.name))
+    with open(os.path.join(folder, "index.html"), "w", encoding="utf-8") as f:
+        f.write(_LIVE_PAGE.replace("OVERLAY", OVERLAY_JS))
+    return folder
 
 _registry_lock = threading.Lock()
 _live_viewers: set[LiveViewer] = set()
@@ -187,6 +232,7 @@ class LiveViewer:
         self._proc: subprocess.Popen[bytes] | None = None
         self._window: _ZmqWindow | None = None
         self._log_fd: int | None = None
+        self._page: str | None = None
         self.url = ""
         """Address of the viewer page for a browser, e.g. ``http://127.0.0.1:7000/static/``."""
         self.zmq_url = ""
@@ -203,8 +249,9 @@ class LiveViewer:
         fd, log_name = tempfile.mkstemp(prefix="parakin-meshcat-", suffix=".log")
         os.unlink(log_name)
         self._log_fd = fd
+        self._page = _page_folder()
         self._proc = subprocess.Popen(
-            [sys.executable, "-u", "-c", _SERVER_BOOTSTRAP],
+            [sys.executable, "-u", "-c", _SERVER_BOOTSTRAP, self._page],
             stdin=subprocess.PIPE,
             stdout=fd,
             stderr=fd,
@@ -259,6 +306,7 @@ class LiveViewer:
         *,
         loop: bool = True,
         play: bool = True,
+        view: ViewSpec | None = None,
     ) -> None:
         """Replace what the viewer shows; arguments as for `record`.
 
@@ -270,7 +318,7 @@ class LiveViewer:
         if self._window is None or not self.running:
             raise ViewerError("this LiveViewer is closed or its server has exited")
         self._vis.delete()
-        send_scene(self._vis, scene, play=play, loop=loop)
+        send_scene(self._vis, scene, play=play, loop=loop, view=view)
         if scene.animation is None:
             # Drop an animation left by a previous show(); the server keeps it otherwise.
             self._vis.set_animation(PackedAnimation(fps, 0.0), play=False)
@@ -299,6 +347,9 @@ class LiveViewer:
         if self._log_fd is not None:
             os.close(self._log_fd)
             self._log_fd = None
+        if self._page is not None:
+            shutil.rmtree(self._page, ignore_errors=True)
+            self._page = None
         _unregister(self)
 
     def __enter__(self) -> LiveViewer:

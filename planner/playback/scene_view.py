@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry import ShapeKind, derive_geometry, obstacle_shape
-from ..scene import Scene, rest_configuration
+from ..scene import Scene, SceneRobot, rest_configuration
+from .framing import Box, Framed, choose_camera, grid_cell, shape_box
 from .meshcat_html import record_scene, write_html
+from .overlay import Label, LegendEntry, ViewSpec, css_color
 from .plots import plot_margins
 from .visuals import Keyframes, VisualShape
 
@@ -107,10 +109,74 @@ def _margin_colors(margin: np.ndarray) -> np.ndarray:
     return np.column_stack([1.0 - u, u, np.zeros_like(u)])
 
 
+def framed(shapes: list[VisualShape], static: dict[str, np.ndarray], keyframes: Keyframes | None,
+           samples: int = 12) -> Framed:
+    """The boxes of what a view draws, sorted into robots, obstacles and the rest (frames left out)."""
+    robots: dict[str, list[Box]] = {}
+    obstacles: list[tuple[Box, bool]] = []
+    extra: list[Box] = []
+    moving = {} if keyframes is None else keyframes.poses
+    for shape in shapes:
+        if shape.path in moving:
+            T = moving[shape.path]
+            poses = T[np.unique(np.linspace(0, len(T) - 1, min(samples, len(T))).astype(int))]
+        else:
+            poses = [static.get(shape.path, np.eye(4))]
+        boxes = [b for b in (shape_box(shape, P) for P in poses) if b is not None]
+        top, _, rest = shape.path.partition("/")
+        if top == "robots" and "/frames/" not in shape.path:
+            robots.setdefault(rest.split("/", 1)[0], []).extend(boxes)
+        elif top == "obstacles":
+            obstacles += [(b, shape.color[3] >= 1.0) for b in boxes]
+        elif top != "robots":
+            extra += boxes
+    return Framed(robots, obstacles, extra)
+
+
+def robot_label_node(sr: SceneRobot, prefix: str = "") -> str:
+    """The node a robot's name is drawn beside: its platform's frame, else its base's."""
+    m = sr.robot.model
+    mobile = [v for v in m.variables if v.kind.value == "operational"]
+    link = f"frames/{mobile[0].link}" if mobile else "frames/base"
+    return f"robots/{sr.name}{prefix}/{link}"
+
+
+def animation_view(scene: Scene, traj: dict | None, shapes: list[VisualShape], static: dict[str, np.ndarray],
+                   keyframes: Keyframes | None) -> ViewSpec:
+    """Camera, labels, legend and clock of the animation of ``traj`` (or of the scene at rest)."""
+    box = framed(shapes, static, keyframes)
+    camera = choose_camera(box, scene.view)
+    entries = {r["name"]: r for r in (traj or {}).get("robots", [])}
+    labels, legend = [], []
+    for sr in scene.robots:
+        color = css_color(sr.color)
+        moves = sr.name in entries
+        still = bool(entries) and not moves
+        labels.append(Label(sr.name, robot_label_node(sr), color, "(does not move)" if still else ""))
+        legend.append(LegendEntry(f"{sr.name}: {sr.model}" + (", an obstacle at rest" if still else ""), color))
+    notes = ["path: red where a singularity measure is at its threshold, green from twice it on"] if entries else []
+    times = None
+    if entries:
+        steps = next(iter(entries.values()))["steps"]
+        times = tuple(s["t"] for s in steps)
+        low = min(s["clearance"] for s in steps)
+        notes.append(f"smallest clearance {low:.4g} {scene.length_unit}; units: {scene.length_unit}")
+    return ViewSpec(camera, f"parakin - {scene.name}", scene.length_unit, grid_cell(camera.corners),
+                    tuple(labels), tuple(legend), tuple(notes), times, floor=_floor(camera))
+
+
+def _floor(camera) -> float:
+    """Height of the grid: the ground (z = 0) unless the scene reaches well below it."""
+    low = float(np.min(camera.corners[:, 2]))
+    extent = float(np.max(np.ptp(camera.corners, axis=0)))
+    return 0.0 if low >= -0.02 * extent else low
+
+
 def write_animation_html(traj: dict, scene: Scene, path: str | Path, fps: float = 30.0) -> Path:
     """Write the self-contained HTML animation of ``traj`` (atomically)."""
     shapes, static, keyframes = scene_visuals(scene, traj)
-    html = record_scene(shapes, static, keyframes, fps=fps, title=f"parakin - {scene.name}")
+    view = animation_view(scene, traj, shapes, static, keyframes)
+    html = record_scene(shapes, static, keyframes, fps=fps, title=f"parakin - {scene.name}", view=view)
     return write_html(path, html)
 
 
