@@ -18,7 +18,7 @@ _LAZY = {
     "plan_prioritized": "certify", "plan_scene": "certify", "read_trajectory": "certify", "revalidate": "certify",
     "write_trajectory": "certify",
     "LiveViewer": "playback", "plan_and_write": "playback", "plot_margins": "playback", "plot_measure_map": "playback",
-    "scene_visuals": "playback", "write_animation_html": "playback",
+    "scene_visuals": "playback", "write_animation_html": "playback", "scene_snapshot": "playback",
 }
 """Public name -> the room (subpackage) that defines it."""
 

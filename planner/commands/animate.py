@@ -1,7 +1,10 @@
 """Play a trajectory file in meshcat: a live viewer, or a self-contained HTML file with --html.
 
-The live viewer prints its URL and runs until Ctrl-C (or SIGTERM); its server is
-stopped on exit. The HTML file plays in a browser with no server and no network.
+The view is framed by the scene (about 30 deg from above, or the scene's [view]), with the
+robots' names, a legend, the grid's scale and the time and step while it plays. The live
+viewer prints its URL and runs until Ctrl-C (or SIGTERM); its server is stopped on exit.
+The HTML file plays in a browser with no server and no network. A simulated motion
+(`parakin move --out`) plays with its robot alone at the origin.
 """
 
 from __future__ import annotations
@@ -10,10 +13,10 @@ import argparse
 import time
 from pathlib import Path
 
-from ..certify import read_trajectory
+from ..certify import is_simulated, read_trajectory
 from ..exceptions import PlannerError
-from ..playback import LiveViewer, scene_visuals, write_animation_html
-from ..scene import load_scene
+from ..playback import LiveViewer, animation_view, scene_visuals, write_animation_html
+from ..scene import load_scene, robot_scene
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -24,21 +27,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seconds", type=float, default=None, help="live viewer: stop after this many seconds")
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run ``parakin animate``."""
-    traj = read_trajectory(args.trajectory)
+def _scene(args: argparse.Namespace, traj: dict):
+    """The scene the trajectory plays in: --scene, the one it names, or (simulated motion) its robot alone."""
+    if args.scene is None and is_simulated(traj):
+        entry = traj["robots"][0]
+        return robot_scene(entry["model"], thresholds=entry["thresholds"])
     scene_path = Path(args.scene or traj["scene"])
     if not scene_path.is_file():
         raise PlannerError(f"{args.trajectory}: scene {str(scene_path)!r} not found (give --scene)")
-    scene = load_scene(scene_path)
+    return load_scene(scene_path)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``parakin animate``."""
+    traj = read_trajectory(args.trajectory)
+    scene = _scene(args, traj)
     if args.html:
         out = write_animation_html(traj, scene, args.html)
         print(f"wrote {out}")
         return 0
     shapes, static, keyframes = scene_visuals(scene, traj)
+    view = animation_view(scene, traj, shapes, static, keyframes)
     with LiveViewer() as viewer:
-        viewer.show(shapes, static, keyframes)
+        viewer.show(shapes, static, keyframes, view=view)
         print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
+        for entry in view.legend:
+            print(f"  {entry.text}")
         t0 = time.monotonic()
         try:
             while args.seconds is None or time.monotonic() - t0 < args.seconds:

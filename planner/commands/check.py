@@ -1,13 +1,16 @@
 """Diagnose a scene: every robot's kinematic status and collisions at its task's start and goal.
 
-Prints, per robot, whether the closure is solved, limits respected, the sigma of N, A, B,
-and every colliding or closest pair by name.
+Prints, per robot, whether the closure is solved, limits respected, the sigma of N, A, B
+beside their thresholds, the clearance (with its unit and the closest pair, and the
+required one when the scene asks for a safety distance), and every reason a start or goal
+is invalid. Exit status 0 when every start and goal is valid, 1 otherwise.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 
 import numpy as np
 
@@ -26,7 +29,7 @@ def check_scene(path: str) -> dict:
     """The report of ``parakin check --json`` as a dict."""
     scene = load_scene(path)
     checker = SceneChecker(scene)
-    report = {"scene": str(path), "robots": []}
+    report = {"scene": str(path), "length_unit": scene.length_unit, "robots": []}
     per_robot = {r.name: {"name": r.name} for r in checker.moving}
     for which in ("start", "goal"):
         x = np.concatenate([task_vector(r, which) for r in checker.moving]) if checker.moving else np.zeros(0)
@@ -37,23 +40,51 @@ def check_scene(path: str) -> dict:
     return report
 
 
+def all_valid(report: dict) -> bool:
+    """Every start and goal of the report is valid."""
+    return all(r[w]["valid"] for r in report["robots"] for w in ("start", "goal") if w in r)
+
+
+def report_lines(report: dict, unit: str) -> list[str]:
+    """The report for people: one line per robot and end, then the reasons of the invalid ones."""
+    lines = []
+    for r in report["robots"]:
+        for w in ("start", "goal"):
+            if w not in r:
+                continue
+            d = r[w]
+            status = "valid" if d["valid"] else "INVALID"
+            s, th = d["sigma"], d.get("thresholds", {})
+            sigma = "  ".join(f"{k} {s[k]:.3g}" + (f" (>= {th[k]:g})" if k in th else "") for k in "NAB")
+            clearance = "clearance -" if not math.isfinite(d["clearance"]) else \
+                f"clearance {d['clearance']:.4g} {unit} ({' - '.join(d['closest_pair'])})"
+            if d.get("required_clearance"):
+                clearance += f", required {d['required_clearance']:g} {unit}"
+            lines.append(f"  {r['name']:<12} {w:<5} {status:<8} sigma {sigma}  {clearance}")
+            lines += [f"      {reason}" for reason in d["reasons"]]
+    if report["static_robots"]:
+        lines.append(f"  robots without a task (obstacles at their reference): {', '.join(report['static_robots'])}")
+    return lines
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``parakin check``; exit status 1 when a start or goal is invalid."""
     report = check_scene(args.scene)
-    ok = all(r[w]["valid"] for r in report["robots"] for w in ("start", "goal"))
+    ok = all_valid(report)
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(json.dumps(_finite(report), indent=2, allow_nan=False))
         return 0 if ok else 1
     print(f"scene {args.scene}")
-    for r in report["robots"]:
-        for w in ("start", "goal"):
-            d = r[w]
-            status = "valid" if d["valid"] else "INVALID"
-            s = d["sigma"]
-            print(f"  {r['name']:<12} {w:<5} {status:<8} sigma N {s['N']:.3g}  A {s['A']:.3g}  B {s['B']:.3g}  "
-                  f"clearance {d['clearance']:.4g} ({' - '.join(d['closest_pair'])})")
-            for reason in d["reasons"]:
-                print(f"      {reason}")
-    if report["static_robots"]:
-        print(f"  robots without a task (obstacles at their reference): {', '.join(report['static_robots'])}")
+    for line in report_lines(report, report["length_unit"]):
+        print(line)
     return 0 if ok else 1

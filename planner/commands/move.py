@@ -6,22 +6,26 @@ coordinates (--platform "x,y,z;...", in the order printed by `parakin inspect`; 
 degrees unless --radians). Each step predicts with the velocity model and corrects onto
 the closure equations; the motion stops before a singularity of N, A or B, a change of
 working mode, a joint limit or an unreachable target, and says which and where.
+
+Exit status: 0 when the whole path was followed, 1 when the motion stopped before its
+end (the report says why). --out writes the motion as a trajectory file that
+`parakin animate` plays (one robot at the origin, no obstacles); `parakin validate`
+refuses it: a simulated motion has no scene to re-check it against.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from kinematics import Robot, motion_to_dict, simulate_motion
+from kinematics import DEFAULT_THRESHOLD, Robot, simulate_motion
 
+from ..certify import motion_document, write_json_atomic
 from ..exceptions import PlannerError
+from ..scene import resolve_model
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -34,11 +38,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                        help='operational waypoints "x,y,z;..." (robot units; angles in degrees)')
     p.add_argument("--steps", type=int, default=100, metavar="N",
                    help="number of intervals of the written trajectory (default 100)")
-    p.add_argument("--out", metavar="FILE.json", help="write the trajectory (JSON) to this file")
+    p.add_argument("--out", metavar="FILE.json",
+                   help="write the motion as a trajectory file (JSON) that `parakin animate` plays")
     p.add_argument("--radians", action="store_true", help="angles in the waypoints are in radians")
     p.add_argument("--no-limits", action="store_true", help="do not stop at joint limits")
-    p.add_argument("--threshold", type=float, default=None, metavar="SIGMA",
-                   help="threshold on the scaled singular values of N, A and B (default 1e-3)")
+    p.add_argument("--threshold", type=_threshold, default=None, metavar="SIGMA",
+                   help="threshold on the scaled singular values of N, A and B, > 0 (default 1e-3)")
+
+
+def _threshold(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a threshold > 0 (0 or less would switch the singularity "
+                                         f"watch off), got {text}")
+    return v
 
 
 def parse_waypoints(text: str, labels: list[str], angle_scale: list[float]) -> np.ndarray:
@@ -64,27 +80,12 @@ def parse_waypoints(text: str, labels: list[str], angle_scale: list[float]) -> n
     return np.array(out)
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and os.replace."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 def run(args: argparse.Namespace) -> int:
     """Run ``parakin move``; exit status 0 when the whole path was followed, 1 when it stopped."""
     if args.steps < 1:
         raise PlannerError(f"--steps must be >= 1, got {args.steps}")
-    robot = Robot.load(args.robot)
+    model = resolve_model(args.robot)
+    robot = Robot.load(model)
     m = robot.model
     drive = "actuators" if args.actuators is not None else "platform"
     idx = m.active if drive == "actuators" else m.operational
@@ -93,14 +94,13 @@ def run(args: argparse.Namespace) -> int:
     scale = [1.0 if (v.is_length or args.radians) else math.pi / 180.0 for v in variables]
     text = args.actuators if drive == "actuators" else args.platform
     waypoints = parse_waypoints(text, labels, scale)
-    thresholds = None if args.threshold is None else {"N": args.threshold, "A": args.threshold,
-                                                      "B": args.threshold}
+    threshold = DEFAULT_THRESHOLD if args.threshold is None else args.threshold
+    thresholds = {"N": threshold, "A": threshold, "B": threshold}
     motion = simulate_motion(robot, waypoints, drive=drive, samples=args.steps, thresholds=thresholds,
                              check_limits=not args.no_limits)
     if args.out:
-        data = motion_to_dict(robot, motion)
-        data["waypoints"] = waypoints.tolist()
-        write_atomic(Path(args.out), json.dumps(data, indent=1) + "\n")
+        stored = model if not model.endswith(".toml") and not Path(model).exists() else str(Path(model).resolve())
+        write_json_atomic(args.out, motion_document(robot, stored, motion, thresholds, waypoints))
     unit = robot.mechanism.length_unit
 
     def fmt(x: np.ndarray) -> str:
@@ -114,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  start: {fmt(motion.x[0])}")
     print(f"  end:   {fmt(motion.x[-1])}  (s = {motion.s[-1]:.6g})")
     lo = np.nanmin(motion.history_sigma, axis=0)
-    print(f"  smallest measures along the motion: sigma_N = {lo[0]:.4g}, sigma_A = {lo[1]:.4g}, "
-          f"sigma_B = {lo[2]:.4g}")
+    print(f"  smallest measures along the motion (threshold {threshold:g}): sigma_N = {lo[0]:.4g}, "
+          f"sigma_A = {lo[1]:.4g}, sigma_B = {lo[2]:.4g}")
     print(f"  {motion.steps} steps ({motion.rejected} retried with a smaller step), "
           f"{len(motion.s)} trajectory samples" + (f" written to {args.out}" if args.out else ""))
     print(f"  {'COMPLETED' if motion.completed else 'STOPPED'}: {motion.stop.message}")

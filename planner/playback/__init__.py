@@ -1,14 +1,19 @@
 """The playback room: what people look at — meshcat (live and HTML), scene visuals from trajectories, plots."""
 
-from .meshcat_html import Recording, record, record_scene, write_html
+from .framing import Camera, choose_camera
+from .meshcat_html import OutputError, Recording, record, record_scene, write_html
 from .meshcat_live import LiveViewer, ViewerError
-from .plan_outputs import Progress, plan_and_write
+from .overlay import Label, LegendEntry, ViewSpec
+from .plan_outputs import Progress, failure_document, plan_and_write
 from .plots import plot_margins, plot_measure_map
-from .scene_view import scene_visuals, write_animation_html, write_outputs
+from .scene_show import Snapshot, scene_snapshot
+from .scene_view import animation_view, scene_visuals, write_animation_html, write_outputs
 from .visuals import AnimationError, Keyframes, ShapeKind, VisualShape, frame_times
 
 __all__ = [
-    "AnimationError", "Keyframes", "LiveViewer", "Progress", "Recording", "ShapeKind", "ViewerError",
-    "VisualShape", "frame_times", "plan_and_write", "plot_margins", "plot_measure_map", "record", "record_scene",
-    "scene_visuals", "write_animation_html", "write_html", "write_outputs",
+    "AnimationError", "Camera", "Keyframes", "Label", "LegendEntry", "LiveViewer", "OutputError", "Progress",
+    "Recording", "ShapeKind", "Snapshot", "ViewSpec", "ViewerError", "VisualShape", "animation_view",
+    "choose_camera", "failure_document", "frame_times", "plan_and_write", "plot_margins", "plot_measure_map",
+    "record", "record_scene", "scene_snapshot", "scene_visuals", "write_animation_html", "write_html",
+    "write_outputs",
 ]

@@ -214,6 +214,24 @@ OVERLAY_JS = r"""
       l.el.style.left = (rect.left + (p.x + 1) / 2 * rect.width) + "px";
       l.el.style.top = (rect.top + (1 - p.y) / 2 * rect.height) + "px";
     });
+    declutter();
+  }
+  // labels that would overlap are pushed down, below the one they meet, top to bottom
+  function declutter() {
+    var shown = state.labels.filter(function (l) { return l.el.style.display !== "none"; });
+    shown.sort(function (a, b) { return parseFloat(a.el.style.top) - parseFloat(b.el.style.top); });
+    var placed = [];
+    shown.forEach(function (l) {
+      var r = l.el.getBoundingClientRect();
+      placed.forEach(function (q) {
+        if (r.left < q.right && q.left < r.right && r.top < q.bottom && q.top < r.bottom) {
+          var dy = q.bottom - r.top + 2;
+          l.el.style.top = (parseFloat(l.el.style.top) + dy) + "px";
+          r = l.el.getBoundingClientRect();
+        }
+      });
+      placed.push(r);
+    });
   }
   function tick() {
     var a = viewer.animator, clock = state.clock, spec = state.spec;

@@ -21,7 +21,8 @@ from .visuals import Keyframes, VisualShape
 _FRAME_AXIS = 0.05  # [fraction of the robot's characteristic length] length of the frame triads
 
 
-def _visual(shape, path: str, color) -> VisualShape:
+def visual_shape(shape, path: str, color) -> VisualShape:
+    """The drawing of a collision shape at ``path``, in ``color``."""
     k = shape.kind
     if k is ShapeKind.BOX:
         return VisualShape.box(path, shape.size, color)
@@ -43,7 +44,7 @@ def scene_visuals(scene: Scene, traj: dict | None = None, *, paths: bool = True)
     shapes: list[VisualShape] = []
     static: dict[str, np.ndarray] = {}
     for o in scene.obstacles:
-        v = _visual(obstacle_shape(o), f"obstacles/{o.name}", o.color)
+        v = visual_shape(obstacle_shape(o), f"obstacles/{o.name}", o.color)
         shapes.append(v)
         static[v.path] = o.T_world_obstacle
     entries = {r["name"]: r for r in (traj or {}).get("robots", [])}
@@ -55,7 +56,7 @@ def scene_visuals(scene: Scene, traj: dict | None = None, *, paths: bool = True)
         L = sr.robot.mechanism.length_scale() * sr.scale
         names = [f"robots/{sr.name}/{ls.shape.name.split('/', 1)[1].replace('/', '_')}" for ls in g.shapes]
         for ls, path in zip(g.shapes, names, strict=True):
-            shapes.append(_visual(ls.shape, path, sr.color))
+            shapes.append(visual_shape(ls.shape, path, sr.color))
         base_frame = f"robots/{sr.name}/frames/base"
         shapes.append(VisualShape.frame(base_frame, _FRAME_AXIS * L))
         static[base_frame] = sr.T_world_base
@@ -159,13 +160,17 @@ def animation_view(scene: Scene, traj: dict | None, shapes: list[VisualShape], s
     if entries:
         steps = next(iter(entries.values()))["steps"]
         times = tuple(s["t"] for s in steps)
-        low = min(s["clearance"] for s in steps)
-        notes.append(f"smallest clearance {low:.4g} {scene.length_unit}; units: {scene.length_unit}")
+        clearances = [s["clearance"] for s in steps if s.get("clearance") is not None]
+        if clearances:
+            notes.append(f"smallest clearance {min(clearances):.4g} {scene.length_unit}")
+        else:
+            notes.append("a simulated motion: its robot alone, no collision checked")
+        notes.append(f"units: {scene.length_unit}")
     return ViewSpec(camera, f"parakin - {scene.name}", scene.length_unit, grid_cell(camera.corners),
-                    tuple(labels), tuple(legend), tuple(notes), times, floor=_floor(camera))
+                    tuple(labels), tuple(legend), tuple(notes), times, floor=scene_floor(camera))
 
 
-def _floor(camera) -> float:
+def scene_floor(camera) -> float:
     """Height of the grid: the ground (z = 0) unless the scene reaches well below it."""
     low = float(np.min(camera.corners[:, 2]))
     extent = float(np.max(np.ptp(camera.corners, axis=0)))

@@ -6,6 +6,7 @@ error names the file, the key path, the offending value and what is accepted.
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import math
 import tomllib
@@ -14,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from kinematics import KinematicsError, Robot, euler_xyz_to_matrix, homogeneous, resolve_robot
+from kinematics import KinematicsError, Robot, euler_xyz_to_matrix, homogeneous, library_names, resolve_robot
 
 from ..exceptions import SceneError
 from .model import (
@@ -61,6 +62,46 @@ def load_scene(path: str | Path) -> Scene:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise SceneError(f"TOML syntax error: {e}", file=str(path)) from None
     return _SceneReader(data, path, hashlib.sha256(raw).hexdigest()).scene()
+
+
+def resolve_model(text: str) -> str:
+    """A robot as a user names it: a robot file (kept as given) or a library name, matched without case.
+
+    Raises:
+        SceneError: for a name that is neither, with the closest library names.
+    """
+    if text.endswith(".toml") or Path(text).exists():
+        return text
+    names = library_names()
+    if text in names:
+        return text
+    same = [n for n in names if n.lower() == text.lower()]
+    if same:
+        return same[0]
+    close = difflib.get_close_matches(text.lower(), names, n=3, cutoff=0.5)
+    hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+    raise SceneError(f"unknown robot {text!r}: {hint}library robots: {', '.join(names)}; or give a robot file (.toml)")
+
+
+def robot_scene(model: str, *, thresholds: dict[str, float] | None = None) -> Scene:
+    """A scene of one robot at the world origin, in its own unit, with nothing else (where a simulated motion plays).
+
+    ``model`` is a library name or a robot file, as in a scene's ``model``.
+    """
+    try:
+        robot = _load_robot(resolve_robot(resolve_model(model)))
+        robot.analysis  # noqa: B018 - assemble now, so a broken robot is reported here
+    except KinematicsError as e:
+        raise SceneError(str(e), key="model") from None
+    m = robot.model
+    labels = [m.variables[i].label for i in m.operational]
+    sr = SceneRobot(
+        name=robot.name, model=model, robot=robot, T_world_base=np.eye(4), scale=1.0, color=(0.2, 0.45, 0.8, 1.0),
+        thresholds=dict(thresholds or {k: 1e-3 for k in "NAB"}), bounds={lab: (-math.inf, math.inf) for lab in labels},
+        limits={}, cones={}, task=None, radius=None, allowed_collisions=(),
+    )
+    return Scene(name=robot.name, path=None, sha256="", length_unit=robot.mechanism.length_unit, robots=(sr,),
+                 obstacles=())
 
 
 _robot_cache: dict[tuple[str, float], Robot] = {}
@@ -253,6 +294,11 @@ class _SceneReader:
         if not isinstance(model, str):
             raise self.fail(f"{key}.model", f"expected a library robot name or a robot file, got {model!r}")
         candidate = (self.path.parent / model) if model.endswith(".toml") else Path(model)
+        if not model.endswith(".toml"):
+            try:
+                model = resolve_model(model)
+            except SceneError as e:
+                raise self.fail(f"{key}.model", e.detail) from None
         try:
             robot = _load_robot(resolve_robot(candidate if model.endswith(".toml") else model))
             robot.analysis  # noqa: B018 - assemble now, so a broken robot is reported here
