@@ -30,6 +30,7 @@ nothing is returned silently wrong.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,6 +87,18 @@ class Solution:
     continuation_steps: int = 1
     """Number of sub-steps the target was reached in (1: direct solve)."""
     indices: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    labels: tuple[str, ...] = field(default=(), repr=False)
+    """Label of every variable of X ("leg1_p.z", "platform.x"), in X order."""
+
+    def named(self, kind: str | None = None) -> dict[str, float]:
+        """The configuration by label: every variable, or only ``kind`` ("active", "passive", "operational")."""
+        if kind is None:
+            idx = range(len(self.x))
+        elif kind in self.indices:
+            idx = self.indices[kind]
+        else:
+            raise KinematicsError(f"unknown kind {kind!r}; accepted: None, {', '.join(sorted(self.indices))}")
+        return {self.labels[int(i)]: float(self.x[int(i)]) for i in idx}
 
     @property
     def ok(self) -> bool:
@@ -128,6 +141,29 @@ def _vector(values, n: int, what: str, names: list[str]) -> np.ndarray:
     if not np.all(np.isfinite(v)):
         raise KinematicsError(f"{what} must be finite, got {v!r}")
     return np.ascontiguousarray(v)
+
+
+def _target(robot, values, idx, what: str) -> np.ndarray:
+    """The values of the variables ``idx``: an array in that order, or a mapping by label or unique component name."""
+    labels = _labels(robot, idx)
+    if not isinstance(values, Mapping):
+        return _vector(values, len(idx), what, labels)
+    short = {}
+    for label in labels:
+        short.setdefault(label.rsplit(".", 1)[-1], []).append(label)
+    out = {}
+    for key, v in values.items():
+        label = key if key in labels else (short[key][0] if len(short.get(key, [])) == 1 else None)
+        if label is None:
+            raise KinematicsError(f"{what}: {key!r} is not one of {', '.join(labels)} (or their unique short "
+                                  f"names {', '.join(k for k, ls in short.items() if len(ls) == 1)})")
+        if label in out:
+            raise KinematicsError(f"{what}: {label} is given twice")
+        out[label] = v
+    missing = [label for label in labels if label not in out]
+    if missing:
+        raise KinematicsError(f"{what}: missing {', '.join(missing)}; give every one of {', '.join(labels)}")
+    return _vector([out[label] for label in labels], len(idx), what, labels)
 
 
 def _guess(robot, guess) -> np.ndarray:
@@ -198,6 +234,7 @@ def _solution(robot, x: np.ndarray, info: np.ndarray, status: int, what: str,
         limit=limit, iterations=int(info[kn.I_ITERATIONS]), message=message, sigma=sigma,
         signature=sig, status=int(status), continuation_steps=steps,
         indices={"active": k.active, "passive": k.passive, "operational": k.operational},
+        labels=tuple(v.label for v in robot.model.variables),
     )
 
 
@@ -249,8 +286,10 @@ def inverse_kinematics(
 
     Args:
         robot: a :class:`~kinematics.robot.Robot`.
-        x_op: operational coordinates, (n_op,) [length unit, rad], in the order of
-            ``robot.model.operational``.
+        x_op: operational coordinates [length unit, rad]: a mapping by label
+            (``{"platform.x": ..., ...}``, or the unique short names ``{"x": ...}``), or an
+            array (n_op,) in the order of ``robot.model.operational`` (the order of X, not
+            necessarily the robot file's).
         guess: starting configuration (n_x,) or a previous :class:`Solution`; default
             the working-mode reference.
         tol: tolerance on ||F||_2 [length unit].
@@ -261,7 +300,7 @@ def inverse_kinematics(
         continuation: when the direct solve fails, approach ``x_op`` in sub-steps.
     """
     k = robot.kernels
-    target = _vector(x_op, len(k.operational), "x_op", _labels(robot, k.operational))
+    target = _target(robot, x_op, k.operational, "x_op")
     params = k.params(tol=tol, max_iter=max_iter, thresholds=thresholds, check_limits=check_limits)
     x, info, status, steps = _solve(robot, k.ik, target, k.operational, _guess(robot, guess), params,
                                     continuation)
@@ -281,13 +320,13 @@ def forward_kinematics(
 ) -> Solution:
     """Platform pose (X_op) and passive joints for actuator values ``q_a``.
 
-    Arguments as in :func:`inverse_kinematics`, with ``q_a`` (n_a,) in the order of
-    ``robot.model.active``. Forward kinematics has several assembly modes; the one
+    Arguments as in :func:`inverse_kinematics`, with ``q_a`` a mapping by label or an
+    array (n_a,) in the order of ``robot.model.active``. Forward kinematics has several assembly modes; the one
     returned is the one reached from ``guess`` (default: the reference), and
     ``in_working_mode`` tells whether it is the robot's.
     """
     k = robot.kernels
-    target = _vector(q_a, len(k.active), "q_a", _labels(robot, k.active))
+    target = _target(robot, q_a, k.active, "q_a")
     params = k.params(tol=tol, max_iter=max_iter, thresholds=thresholds, check_limits=check_limits)
     x, info, status, steps = _solve(robot, k.fk, target, k.active, _guess(robot, guess), params,
                                     continuation)

@@ -12,6 +12,8 @@ import sympy as sp
 
 from kinematics import Robot, library_names
 
+from ..scene import resolve_model
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``parakin inspect``."""
@@ -111,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     if args.robot is None:
         print("parakin inspect: give NAME_OR_FILE (or --list)")
         return 2
-    robot = Robot.load(args.robot)
+    robot = Robot.load(resolve_model(args.robot))
     if args.latex:
         print(robot.model.latex())
     elif args.json:

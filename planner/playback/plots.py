@@ -35,32 +35,65 @@ def save_atomic(fig, path: str | Path) -> Path:
 
 
 def plot_margins(traj: dict, path: str | Path) -> Path:
-    """sigma of N, A, B and the clearance along the path of every robot, with thresholds."""
+    """sigma of N, A, B along the path of every robot with its thresholds, and the clearance with its closest pair.
+
+    The legends sit beside the plots (never over a curve); equal thresholds are one
+    labelled line; the clearance panel marks its minimum with the pair of shapes there and
+    the required clearance when the scene asks for one.
+    """
     plt = _figure()
     robots = traj["robots"]
-    fig, axes = plt.subplots(len(robots) + 1, 1, figsize=(8, 2.4 * (len(robots) + 1)), sharex=True, squeeze=False)
-    colors = {"N": "tab:blue", "A": "tab:red", "B": "tab:green"}
+    fig, axes = plt.subplots(len(robots) + 1, 1, figsize=(9.5, 2.4 * (len(robots) + 1)), sharex=True,
+                             squeeze=False)
     for ax, r in zip(axes[:-1, 0], robots, strict=True):
-        t = [s["t"] for s in r["steps"]]
-        for k in "NAB":
-            ax.plot(t, [s["sigma"][k] for s in r["steps"]], color=colors[k], label=f"sigma {k}")
-            ax.axhline(r["thresholds"][k], color=colors[k], ls="--", lw=0.8)
-        ax.set_ylabel(r["name"])
-        ax.set_yscale("log")
-        ax.legend(loc="upper right", fontsize=7, ncol=3)
-        ax.grid(True, alpha=0.3)
-    ax = axes[-1, 0]
-    r = robots[0]
-    ax.plot([s["t"] for s in r["steps"]], [s["clearance"] for s in r["steps"]], color="k")
-    ax.axhline(0.0, color="r", lw=0.8)
-    ax.set_ylabel(f"clearance [{traj.get('length_unit', '')}]")
-    ax.set_xlabel("t [s]")
-    ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{Path(traj['scene']).name}: singularity margins (dashed: thresholds) and clearance")
+        _sigma_panel(ax, r)
+    _clearance_panel(axes[-1, 0], traj)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle(f"{Path(traj['scene']).name}: singularity margins and clearance along the path")
     fig.tight_layout()
     out = save_atomic(fig, path)
     plt.close(fig)
     return out
+
+
+_SIGMA_COLORS = {"N": "tab:blue", "A": "tab:red", "B": "tab:green"}
+
+
+def _sigma_panel(ax, r: dict) -> None:
+    """One robot's sigma of N, A, B (log scale) and its thresholds, the legend outside on the right."""
+    t = [s["t"] for s in r["steps"]]
+    for k in "NAB":
+        ax.plot(t, [s["sigma"][k] for s in r["steps"]], color=_SIGMA_COLORS[k], label=f"sigma({k})")
+    th = r["thresholds"]
+    if len({th[k] for k in "NAB"}) == 1:
+        ax.axhline(th["N"], color="0.3", ls="--", lw=1.0, label=f"threshold N = A = B = {th['N']:g}")
+    else:
+        for k in "NAB":
+            ax.axhline(th[k], color=_SIGMA_COLORS[k], ls="--", lw=1.0, label=f"threshold {k} = {th[k]:g}")
+    ax.set_ylabel(f"{r['name']}\nsigma (scaled)")
+    ax.set_yscale("log")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    ax.grid(True, alpha=0.3)
+
+
+def _clearance_panel(ax, traj: dict) -> None:
+    """The scene's smallest clearance along the path, its minimum marked with the pair of shapes there."""
+    unit = traj.get("length_unit", "")
+    steps = traj["robots"][0]["steps"]
+    t = [s["t"] for s in steps]
+    d = [s["clearance"] for s in steps]
+    ax.plot(t, d, color="k", label="smallest clearance")
+    ax.axhline(0.0, color="r", lw=0.8, label="contact")
+    required = max(r.get("clearance", 0.0) for r in traj["robots"])
+    if required > 0:
+        ax.axhline(required, color="tab:orange", ls="--", lw=1.0, label=f"required {required:g} {unit}")
+    i = int(np.argmin(d))
+    pair = steps[i].get("closest")
+    what = f"min {d[i]:.3g} {unit}" + (f"\n{pair[0]} -\n{pair[1]}" if pair else "")
+    ax.plot([t[i]], [d[i]], "o", color="k", ms=4, label=what)
+    ax.set_ylabel(f"clearance [{unit}]")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    ax.grid(True, alpha=0.3)
 
 
 def plot_measure_map(robot, axis_values: dict, xs: np.ndarray, ys: np.ndarray, free_axes: tuple[str, str],
