@@ -3,27 +3,14 @@
 from __future__ import annotations
 
 import io
-from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import launch
 from scipy.spatial.transform import Rotation
 
 from planner.playback import Keyframes, LiveViewer, VisualShape, record_scene, write_html
 
-CHROMIUM = "/usr/bin/chromium"
-# Headless WebGL through SwiftShader; Playwright supplies a fresh --user-data-dir itself.
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--enable-unsafe-swiftshader",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 FPS = 30.0
 # three.js stores key times and values as float32; 1e-6 leaves room for that rounding.
 BROWSER_TOL = 1e-6
@@ -71,10 +58,8 @@ ANIMATED = [f"robots/tripod{r}/{n}" for r in range(1, 4) for n in ("leg1_inner",
 def browser():
     """One headless Chromium for the module; skips with the reason when it is unavailable."""
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"chromium not found at {CHROMIUM}: apt-get install chromium")
     with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
+        b = launch(p)
         yield b
         b.close()
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from kinematics import attached_poses
 
-from ..geometry import CollisionWorld, RobotGeometry, derive_geometry, obstacle_shape
+from ..geometry import Clearance, CollisionWorld, RobotGeometry, derive_geometry, obstacle_shape
 from ..geometry.broadphase import capsule_segments, close_pairs, enclosure, obstacle_box
 from ..scene import Scene, rest_configuration
 from .motion import REFINE, bisect_walk, certify_step, sweep_bound
@@ -165,6 +165,28 @@ class SceneChecker:
         # the safety distance of each narrow-phase entry: its robot's, 0 for obstacles
         self._required = [self.clearance_of[owner[nm][0]] if nm in owner else 0.0 for nm in self._narrow_names]
         self._hit: tuple[str, str] | None = None
+        self.static_violation = self._static_clearance(len(shapes), obstacles, allowed)
+        """A pair of shapes that never move (base plates, robots at rest, obstacles) nearer than its
+        clearance, (pair, distance, clearance), or None: when set, no state is valid."""
+
+    def _static_clearance(self, n_shapes: int, obstacles, allowed) -> tuple[tuple[str, str], float, float] | None:
+        """The first pair of static shapes closer than its clearance (the broad phase never looks at them)."""
+        if self.max_clearance <= 0.0:
+            return None
+        obstacle_names = {sh.name for sh, _ in obstacles}
+        static = list(range(n_shapes, len(self._narrow_names)))
+        names, req = self._narrow_names, self._required
+        for a, i in enumerate(static):
+            for j in static[a + 1:]:
+                need = max(req[i], req[j])
+                pair = (names[i], names[j])
+                if need <= 0.0 or (pair[0] in obstacle_names and pair[1] in obstacle_names) \
+                        or frozenset(pair) in allowed:
+                    continue
+                d = self.world.pairs_min_distance([(i, j)], names, self._P_all)
+                if d < need:
+                    return pair, d, need
+        return None
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
@@ -270,6 +292,10 @@ class SceneChecker:
         """Validity of one state (the OMPL state validity callback); exact bool."""
         self.n_checks += 1
         x = np.asarray(x, dtype=float)
+        if self.static_violation is not None:
+            self._hit = self.static_violation[0]
+            self._count_collision(x)
+            return False
         for i, r in enumerate(self.moving):
             q = self.checkers[r.name].solve_fast(np.ascontiguousarray(x[self.offsets[i]:self.offsets[i + 1]]))
             if q is None:
@@ -320,10 +346,17 @@ class SceneChecker:
             categories = {c for _, c in kin} | ({"collision"} if mine else set())
             clearance = self.world.clearance(groups=[r.name])
             need = self.required_clearance(clearance.pair)
-            if solved and not mine and clearance.pair and clearance.distance < need:
-                a, b = clearance.pair
-                reasons.append(f"clearance: {a} - {b} {clearance.distance:.4g} {self.scene.length_unit} apart, "
-                               f"closer than the clearance {need:g} {self.scene.length_unit}")
+            near = clearance if clearance.pair and clearance.distance < need else None
+            fixed = self.static_violation
+            if near is None and fixed is not None and not mine:  # a pair that never moves, of any robot
+                near, need_near = Clearance(fixed[1], fixed[0], None), fixed[2]
+            else:
+                need_near = need
+            if solved and not mine and near is not None:
+                a, b = near.pair
+                unit = self.scene.length_unit
+                reasons.append(f"clearance: {a} - {b} {near.distance:.4g} {unit} apart, closer than the "
+                               f"clearance {need_near:g} {unit}")
                 categories.add("clearance")
             out.append({
                 "name": r.name, "valid": not reasons, "reasons": reasons, "categories": sorted(categories),
