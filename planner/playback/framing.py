@@ -12,8 +12,8 @@ shows the scene:
 
 with a slight preference for a view from the front right (``PREFERRED_AZIMUTH``). A
 scene's ``[view]`` table fixes any of target, azimuth, elevation, distance or position.
-The distance is left to the page, which fits the box's corners into the window it
-actually has (:mod:`planner.playback.overlay`).
+The distance is left to the page, which fits the boxes' corners into the window it
+actually has and centres their picture (:mod:`planner.playback.overlay`).
 """
 
 from __future__ import annotations
@@ -134,6 +134,8 @@ class Camera:
     """[rad] about z from +x."""
     elevation: float
     """[rad] above the horizontal."""
+    fixed_target: bool = False
+    """The target was given (the scene's [view]): the page keeps it instead of centring the picture."""
 
 
 def _union(boxes: list[Box]) -> tuple[np.ndarray, np.ndarray]:
@@ -199,7 +201,8 @@ def choose_camera(framed: Framed, view: View | None = None) -> Camera:
         offset = np.array(view.position, dtype=float) - target
         distance = float(np.linalg.norm(offset))
         d = offset / distance
-        return Camera(target, d, distance, corners, math.atan2(d[1], d[0]), math.asin(max(-1.0, min(1.0, d[2]))))
+        return Camera(target, d, distance, corners, math.atan2(d[1], d[0]), math.asin(max(-1.0, min(1.0, d[2]))),
+                      True)
     elevation = ELEVATION if view.elevation is None else view.elevation
     if view.azimuth is not None:
         azimuth = view.azimuth
@@ -211,7 +214,7 @@ def choose_camera(framed: Framed, view: View | None = None) -> Camera:
     d = direction(azimuth, elevation)
     if view.target is None:
         target = _centred(target, d, corners)
-    return Camera(target, d, view.distance, corners, azimuth, elevation)
+    return Camera(target, d, view.distance, corners, azimuth, elevation, view.target is not None)
 
 
 def _box_of(boxes: list[Box]) -> Box:

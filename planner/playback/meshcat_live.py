@@ -83,13 +83,13 @@ OVERLAY
 
 
 def _page_folder() -> str:
-    """A folder holding the live page: meshcat's viewer script (linked) and its page with the overlay."""
+    """A folder holding the live page: a copy of meshcat's viewer script and its page with the overlay.
+
+    A copy, not a link: the server refuses files that resolve outside its folder.
+    """
     folder = tempfile.mkdtemp(prefix="parakin-viewer-")
     js = viewer_js_path()
-    try:
-        os.symlink(js, os.path.join(folder, js.name))
-    except OSError:  # no symbolic links here: copy it
-        shutil.copyfile(js, os.path.join(folder, js.name))
+    shutil.copyfile(js, os.path.join(folder, js.name))
     with open(os.path.join(folder, "index.html"), "w", encoding="utf-8") as f:
         f.write(_LIVE_PAGE.replace("OVERLAY", OVERLAY_JS))
     return folder

@@ -83,6 +83,7 @@ class ViewSpec:
             "fov": FIELD_OF_VIEW,
             "camera": {"target": [float(v) for v in cam.target], "direction": [float(v) for v in cam.direction],
                        "distance": None if cam.distance is None else float(cam.distance),
+                       "fixed_target": cam.fixed_target,
                        "corners": [[float(v) for v in c] for c in cam.corners],
                        "azimuth_deg": math.degrees(cam.azimuth), "elevation_deg": math.degrees(cam.elevation)},
             "grid": f"grid: {self.grid_cell:g}{unit or ' unit'} squares",
@@ -126,26 +127,49 @@ OVERLAY_JS = r"""
   function cross(a, b) { return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]; }
   function unit(a) { var n = Math.sqrt(dot(a, a)); return n > 1e-12 ? [a[0] / n, a[1] / n, a[2] / n] : null; }
 
-  // the smallest distance at which every corner of the framed box is in the window
-  function fitDistance(cam, camera) {
-    var t = three(cam.target), back = three(cam.direction);
+  // the camera's axes when it looks along -back: right, up
+  function axes(back) {
     var right = unit(cross([0, 1, 0], back)) || [1, 0, 0];
-    var up = cross(back, right);
+    return [right, cross(back, right)];
+  }
+  // the smallest distance from t at which every corner of the framed box is in the window
+  function fitDistance(corners, t, back, camera) {
+    var ax = axes(back), right = ax[0], up = ax[1];
     var tanV = Math.tan(camera.fov * Math.PI / 360), tanH = tanV * (camera.aspect || 1);
     var dist = 0;
-    cam.corners.forEach(function (c) {
-      var p = three(c), v = [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
+    corners.forEach(function (p) {
+      var v = [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
       var x = Math.abs(dot(v, right)), y = Math.abs(dot(v, up)), z = dot(v, back);
       dist = Math.max(dist, z + x / (FIT * tanH), z + y / (FIT * tanV), z + 1e-6);
     });
     return dist;
   }
+  // the look-at point moved across the view until the corners' picture is centred (perspective)
+  function centre(corners, t, back, dist, camera) {
+    var ax = axes(back), right = ax[0], up = ax[1];
+    var tanV = Math.tan(camera.fov * Math.PI / 360), tanH = tanV * (camera.aspect || 1);
+    var lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
+    corners.forEach(function (p) {
+      var v = [p[0] - t[0], p[1] - t[1], p[2] - t[2]], depth = dist - dot(v, back);
+      var sx = dot(v, right) / (depth * tanH), sy = dot(v, up) / (depth * tanV);
+      lo = [Math.min(lo[0], sx), Math.min(lo[1], sy)];
+      hi = [Math.max(hi[0], sx), Math.max(hi[1], sy)];
+    });
+    var cx = (lo[0] + hi[0]) / 2 * dist * tanH, cy = (lo[1] + hi[1]) / 2 * dist * tanV;
+    return [t[0] + cx * right[0] + cy * up[0], t[1] + cx * right[1] + cy * up[1], t[2] + cx * right[2] + cy * up[2]];
+  }
   function applyCamera(spec) {
     var cam = spec.camera, camera = viewer.camera, controls = viewer.controls;
-    var t = three(cam.target), d = three(cam.direction);
     camera.fov = spec.fov || camera.fov;
     camera.updateProjectionMatrix();
-    var dist = cam.distance || fitDistance(cam, camera);
+    var t = three(cam.target), d = three(cam.direction), corners = cam.corners.map(three);
+    var dist = cam.distance || fitDistance(corners, t, d, camera);
+    if (!cam.distance && !cam.fixed_target) {
+      for (var i = 0; i < 4; i++) {
+        t = centre(corners, t, d, dist, camera);
+        dist = fitDistance(corners, t, d, camera);
+      }
+    }
     camera.position.set(t[0] + dist * d[0], t[1] + dist * d[1], t[2] + dist * d[2]);
     camera.near = dist / 1000;
     camera.far = dist * 50;
@@ -154,6 +178,7 @@ OVERLAY_JS = r"""
     controls.update();
     viewer.set_dirty();
     state.distance = dist;
+    state.target = t;
   }
 
   function box(css) {
