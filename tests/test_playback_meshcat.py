@@ -441,9 +441,11 @@ def test_write_html_failure_keeps_the_old_file(tmp_path, monkeypatch):
 
 
 def test_write_html_missing_directory(tmp_path):
-    """Writing into a folder that does not exist is a planner error naming that folder."""
-    with pytest.raises(PlannerError, match="folder '.*nowhere' does not exist"):
-        write_html(tmp_path / "nowhere" / "scene.html", "x")
+    """A missing folder is created; one that cannot be (a file is in the way) is a planner error naming it."""
+    assert write_html(tmp_path / "new" / "deeper" / "scene.html", "x").read_text() == "x"
+    (tmp_path / "plain").write_text("a file")
+    with pytest.raises(PlannerError, match=r"folder '.*plain' cannot be created \(.*\); give a file in a folder"):
+        write_html(tmp_path / "plain" / "scene.html", "x")
 
 
 # --- live viewer -----------------------------------------------------------------------

@@ -12,7 +12,7 @@ from chromium import launch
 
 from planner import load_scene
 from planner.commands.cli import main
-from planner.playback import Keyframes, LiveViewer, VisualShape, ViewSpec, choose_camera, record_scene, write_html
+from planner.playback import Keyframes, LiveViewer, ViewSpec, VisualShape, choose_camera, record_scene, write_html
 from planner.playback.framing import Framed, shape_box
 from planner.playback.overlay import Label
 

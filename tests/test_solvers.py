@@ -196,3 +196,42 @@ def test_velocity_at_a_singularity_is_least_squares_with_residual(robots):
     assert sol.converged and sol.sigma["A"] < 1e-9
     w = forward_velocity(r, sol.x, [1.0, 0.0, 0.0])
     assert not w.exact and "least squares" in w.method
+
+
+def test_inverse_kinematics_takes_a_labelled_target_in_any_order(robots):
+    """A dict by label, or by unique short name, in any order, gives the solution of the array in X order."""
+    from kinematics import inverse_kinematics
+
+    r = robots("6ups")
+    labels = [r.model.variables[i].label for i in r.model.operational]
+    x_op = np.array([0.05, -0.03, 0.1, 0.02, -0.01, 0.62])
+    by_array = inverse_kinematics(r, x_op)
+    by_label = inverse_kinematics(r, dict(reversed(list(zip(labels, x_op, strict=True)))))
+    by_short = inverse_kinematics(r, {label.rsplit(".", 1)[-1]: v for label, v in zip(labels, x_op, strict=True)})
+    for s in (by_label, by_short):
+        assert s.ok
+        np.testing.assert_allclose(s.x, by_array.x, atol=1e-14)
+    named = by_label.named("operational")
+    assert list(named) == labels and named == pytest.approx(dict(zip(labels, x_op, strict=True)))
+    assert set(by_label.named()) == {v.label for v in r.model.variables}
+    active = by_label.named("active")
+    fk = r.forward_kinematics(active)
+    np.testing.assert_allclose(fk.x_op, x_op, atol=1e-9)
+
+
+@pytest.mark.parametrize(("target", "match"), [
+    ({"x": 1.0}, r"x_op: missing platform\.y, platform\.z; give every one of platform\.x, platform\.y, platform\.z"),
+    ({"x": 1.0, "y": 2.0, "w": 3.0}, r"x_op: 'w' is not one of platform\.x, platform\.y, platform\.z"),
+    ({"x": 1.0, "platform.x": 1.0, "y": 2.0, "z": 3.0}, r"x_op: platform\.x is given twice"),
+])
+def test_a_bad_labelled_target_names_what_is_wrong(robots, target, match):
+    """Missing, unknown or repeated names are errors listing the accepted labels (never a bare TypeError)."""
+    with pytest.raises(KinematicsError, match=match):
+        robots("3sps-paper").inverse_kinematics(target)
+
+
+def test_named_refuses_an_unknown_kind(robots):
+    """named("legs") is an error listing the kinds."""
+    s = robots("3sps-paper").inverse_kinematics({"x": 20, "y": 20, "z": 30})
+    with pytest.raises(KinematicsError, match=r"unknown kind 'legs'; accepted: None, active, operational, passive"):
+        s.named("legs")

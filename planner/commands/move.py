@@ -104,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
     unit = robot.mechanism.length_unit
 
     def fmt(x: np.ndarray) -> str:
+        x = np.where(np.abs(x) < 1e-12, 0.0, x)  # round-off of a zero prints as 0
         return ", ".join(
             f"{v.label} = {x[v.index]:.5g}" if v.is_length else f"{v.label} = {math.degrees(x[v.index]):.4g} deg"
             for v in variables

@@ -1,6 +1,8 @@
 """Collision geometry of a robot derived from its mechanism, and its posing from a joint solution.
 
-Rules (sizes from the robot file's link radii, or the scene's default radius):
+Rules (sizes from the robot file's link radii; a link without one takes the default leg
+radius: the scene robot's ``radius``, else the robot file's first serial link's, else 3 %
+of the characteristic length L; a mobile link's ``radius`` sizes its own plate only):
 - a link with a prismatic joint is the inner tube of a telescoping leg: a cylinder of
   0.7 x radius from its frame origin back along -z over the retracted length q_min; its
   father carries the outer tube, radius x 1, from the joint frame along +z over the
@@ -9,8 +11,15 @@ Rules (sizes from the robot file's link radii, or the scene's default radius):
   in the middle of a fully extended leg);
 - any other serial link is a capsule from its frame origin to each point where it carries
   something: a child's joint offset, a constraint point;
-- a mobile link (the platform) is a disc through its attachment points (or a sphere when
-  they all coincide); the base is a disc under its joint points.
+- a mobile link (the platform) is a disc through its attachment points, of radius its
+  ``radius`` (at least the farthest attachment point) or, without one, the farthest
+  attachment point plus the default leg radius, 0.3 x that radius thick; a sphere of that
+  radius when the attachment points all coincide (or the link has fewer than 6 variables);
+- the base is a disc just under its joint points, reaching the default leg radius past
+  the farthest one;
+- a link with a ``mesh`` (a file relative to the robot file, robot units, its own frame)
+  is that mesh instead of every shape derived for it (its capsules, its plate, its inner
+  tube, and the outer tube a prismatic link puts on its father).
 Every shape is fixed in one link frame, so posing is ``T_world_base @ S @ T_base_link @ T_link_shape``.
 Adjacent links (joint, constraint, or legs meeting at one point) may touch.
 """
@@ -19,6 +28,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -91,12 +101,14 @@ def derive_geometry(sr: SceneRobot) -> RobotGeometry:
     builder = _ShapeBuilder(sr)
     attach = attachment_points(sr.robot.mechanism)
     for ln in sr.robot.mechanism.links:
-        if isinstance(ln, MobileLink):
+        if ln.geometry.mesh:
+            builder.add_mesh(ln)
+        elif isinstance(ln, MobileLink):
             builder.add_platform(ln, attach[ln.name])
-            continue
-        if ln.joint.kind is JointKind.P:
-            builder.add_tubes(ln)
-        builder.add_bodies(ln, attach[ln.name])
+        else:
+            if ln.joint.kind is JointKind.P:
+                builder.add_tubes(ln)
+            builder.add_bodies(ln, attach[ln.name])
     builder.add_base_plate()
     adjacent = adjacent_links(sr.robot.mechanism) | set(sr.allowed_collisions)
     return RobotGeometry(sr.name, tuple(builder.shapes), builder.allowed_pairs(adjacent), sr.scale)
@@ -146,6 +158,16 @@ class _ShapeBuilder:
         else:
             self.add(_disc(f"{g}/{ln.name}", max(plate, far) * s, 0.3 * self.default_r * s, g), ln.name, np.eye(4))
 
+    def add_mesh(self, ln) -> None:
+        """The link's own mesh, in its frame (robot units scaled to the scene's)."""
+        source = self.sr.robot.mechanism.source
+        path = (Path(source).parent if source else Path.cwd()) / ln.geometry.mesh
+        try:
+            mesh = load_mesh(path, self.s)
+        except CollisionGeometryError as e:
+            raise CollisionGeometryError(f"robot {self.sr.name!r}, link {ln.name!r}: mesh: {e}") from None
+        self.add(mesh_shape(f"{self.g}/{ln.name}/mesh", mesh, self.g), ln.name, np.eye(4))
+
     def add_tubes(self, ln: SerialLink) -> None:
         """The inner tube on a prismatic link, the outer tube on its father."""
         g, s, r = self.g, self.s, self.radius[ln.name]
@@ -162,6 +184,9 @@ class _ShapeBuilder:
         inner, outer = lo, min(hi - lo, lo)
         T_in = segment_transform([0, 0, 0], [0, 0, -inner])
         self.add(cylinder(f"{g}/{ln.name}/inner", 0.7 * r * s, inner * s, g), ln.name, T_in)
+        father = self.sr.robot.mechanism.link(ln.father) if ln.father != self.sr.robot.mechanism.base else None
+        if father is not None and father.geometry.mesh:
+            return  # the father's mesh replaces the outer tube too
         T_out = ln.placement.matrix() @ segment_transform([0, 0, 0], [0, 0, outer])
         self.add(cylinder(f"{g}/{ln.name}/outer", r * s, outer * s, g), ln.father, T_out)
 

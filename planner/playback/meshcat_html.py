@@ -145,6 +145,8 @@ def record_scene(
 def write_html(path: str | os.PathLike[str], html: str) -> Path:
     """Write `html` to `path` atomically: readers see the old file or the whole new one.
 
+    Missing folders are created (like the trajectory's and the plots'); a folder that
+    cannot be created is an :class:`OutputError` naming it.
     The text goes to a temporary file in the same directory, is flushed to disk and then
     renamed over `path`; on any failure the temporary file is removed and `path` is left
     as it was.
@@ -154,9 +156,11 @@ def write_html(path: str | os.PathLike[str], html: str) -> Path:
     """
     target = Path(path)
     directory = target.parent
-    if not directory.is_dir():
-        raise OutputError(f"cannot write {target}: folder {str(directory)!r} does not exist "
-                          f"(create it, or give a file in an existing folder)")
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot write {target}: folder {str(directory)!r} cannot be created "
+                          f"({e.strerror or e}); give a file in a folder you can write") from None
     mode = target.stat().st_mode & 0o777 if target.exists() else 0o644
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:

@@ -46,8 +46,8 @@ def plot_margins(traj: dict, path: str | Path) -> Path:
     fig, axes = plt.subplots(len(robots) + 1, 1, figsize=(9.5, 2.4 * (len(robots) + 1)), sharex=True,
                              squeeze=False)
     for ax, r in zip(axes[:-1, 0], robots, strict=True):
-        _sigma_panel(ax, r)
-    _clearance_panel(axes[-1, 0], traj)
+        sigma_panel(ax, r)
+    clearance_panel(axes[-1, 0], traj)
     axes[-1, 0].set_xlabel("t [s]")
     fig.suptitle(f"{Path(traj['scene']).name}: singularity margins and clearance along the path")
     fig.tight_layout()
@@ -59,7 +59,7 @@ def plot_margins(traj: dict, path: str | Path) -> Path:
 _SIGMA_COLORS = {"N": "tab:blue", "A": "tab:red", "B": "tab:green"}
 
 
-def _sigma_panel(ax, r: dict) -> None:
+def sigma_panel(ax, r: dict) -> None:
     """One robot's sigma of N, A, B (log scale) and its thresholds, the legend outside on the right."""
     t = [s["t"] for s in r["steps"]]
     for k in "NAB":
@@ -76,7 +76,7 @@ def _sigma_panel(ax, r: dict) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def _clearance_panel(ax, traj: dict) -> None:
+def clearance_panel(ax, traj: dict) -> None:
     """The scene's smallest clearance along the path, its minimum marked with the pair of shapes there."""
     unit = traj.get("length_unit", "")
     steps = traj["robots"][0]["steps"]

@@ -41,11 +41,13 @@ _VIEW_KEYS = {"target", "position", "azimuth", "elevation", "distance"}
 _NOT_SCENE_KEYS = {
     "working_mode": "a robot's working mode is the one of its robot file's [reference] configuration; "
                     "to use another, copy the robot file and change its [reference]",
+    "resolution": "motions are certified between checked states by how far the links can move "
+                  "(docs/files.md, 'Motions'), not at a resolution; remove it",
 }
 """Keys people look for in a scene that belong elsewhere: why, and what to do instead."""
 _OBSTACLE_KEYS = {"name", "shape", "size", "pose", "file", "scale", "color"}
 _TASK_KEYS = {"frame", "start", "goal"}
-_PLANNING_KEYS = {"planner", "time", "seed", "resolution", "mode", "simplify", "objective"}
+_PLANNING_KEYS = {"planner", "time", "seed", "mode", "simplify", "objective"}
 
 
 def load_scene(path: str | Path) -> Scene:
@@ -250,7 +252,6 @@ class _SceneReader:
             planner=str(p.get("planner", "RRTConnect")),
             time=self.number(p.get("time", 10.0), "planning.time"),
             seed=int(self.number(p.get("seed", 0), "planning.seed")),
-            resolution=None if "resolution" not in p else self.number(p["resolution"], "planning.resolution"),
             mode=mode,
             simplify=bool(p.get("simplify", True)),
             objective=str(p.get("objective", "length")),
