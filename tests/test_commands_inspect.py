@@ -40,7 +40,9 @@ def test_inspect_latex(capsys):
 
 
 def test_inspect_unknown_robot_is_a_clear_error(capsys):
-    """An unknown robot name exits with status 2 and a one-line error listing the library."""
+    """An unknown robot name exits with status 2 and a one-line error listing the library (and the closest names)."""
     assert main(["inspect", "no-such-robot"]) == 2
     err = capsys.readouterr().err
-    assert "unknown library robot 'no-such-robot'; available:" in err and "Traceback" not in err
+    assert "unknown robot 'no-such-robot': library robots: 3rpr," in err and "Traceback" not in err
+    assert main(["inspect", "6upz"]) == 2
+    assert "did you mean '6ups'" in capsys.readouterr().err

@@ -131,8 +131,8 @@ def test_move_command_writes_the_trajectory_atomically(tmp_path, capsys):
     data = json.loads(out.read_text())
     assert [p.name for p in tmp_path.iterdir()] == ["traj.json"]
     assert data["stop"]["reason"] == "singularity" and data["stop"]["matrix"] == "A"
-    assert all(s["x_op"][2] > 0 for s in data["samples"])
-    assert data["waypoints"] == [[20.0, 20.0, -10.0]]
+    assert all(s["x_op"][2] > 0 for s in data["robots"][0]["steps"])
+    assert data["waypoints"] == [[20.0, 20.0, -10.0]] and data["found"] is False
     printed = capsys.readouterr().out
     assert "STOPPED" in printed and "type II" in printed
     rc = cli_main(["move", "3sps-paper", "--actuators", "45,50,55", "--steps", "5"])

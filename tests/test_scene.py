@@ -69,7 +69,7 @@ def test_good_scene_loads(tmp_path):
 
 BAD = [
     ("unknown robot", _replace('model = "3sps-paper"', 'model = "tripodd"'),
-     r"robots\[0\]\.model: unknown library robot 'tripodd'; available: "),
+     r"robots\[0\]\.model: unknown robot 'tripodd': library robots: 3rpr, .*; or give a robot file \(\.toml\)"),
     ("missing robot file", _replace('model = "3sps-paper"', 'model = "robots/none.toml"'),
      r"robots\[0\]\.model: robot file .*none\.toml' not found"),
     ("missing mesh file", GOOD + '[[obstacles]]\nname = "rock"\nshape = "mesh"\nfile = "rock.stl"\n',

@@ -49,8 +49,12 @@ class Rejections:
 
     states: Counter = field(default_factory=Counter)
     """(robot, reason) -> rejected states."""
-    pairs: Counter = field(default_factory=Counter)
+    named_pairs: Counter = field(default_factory=Counter)
     """(shape a, shape b) -> states rejected because these two touched (or came too close)."""
+    index_pairs: Counter = field(default_factory=Counter)
+    """The same, counted on the hot path by the two shapes' indices in :attr:`names`."""
+    names: list[str] = field(default_factory=list)
+    """Shape names by index, for :attr:`index_pairs`."""
     motions: Counter = field(default_factory=Counter)
     """Reason -> rejected motions."""
     motion_pairs: Counter = field(default_factory=Counter)
@@ -59,15 +63,26 @@ class Rejections:
     """(robot, reason) -> the first rejected state (that robot's operational coordinates)."""
 
     def state(self, robot: str, reason: str, x_op: np.ndarray | None = None) -> None:
-        """Count one state of ``robot`` rejected for ``reason``."""
+        """Count one state of ``robot`` rejected for ``reason`` (keeping the first as the example)."""
         key = (robot, reason)
-        self.states[key] += 1
-        if x_op is not None and key not in self.examples:
+        states = self.states
+        states[key] += 1
+        if states[key] == 1 and x_op is not None:
             self.examples[key] = np.array(x_op, dtype=float)
 
     def pair(self, a: str, b: str, *, motion: bool = False) -> None:
         """Count one rejection caused by shapes ``a`` and ``b`` (sorted, so a pair has one key)."""
-        (self.motion_pairs if motion else self.pairs)[(a, b) if a <= b else (b, a)] += 1
+        (self.motion_pairs if motion else self.named_pairs)[(a, b) if a <= b else (b, a)] += 1
+
+    @property
+    def pairs(self) -> Counter:
+        """(shape a, shape b), sorted -> states rejected because these two touched or came too close."""
+        out = Counter(self.named_pairs)
+        names = self.names
+        for (i, j), n in self.index_pairs.items():
+            a, b = names[i], names[j]
+            out[(a, b) if a <= b else (b, a)] += n
+        return out
 
     def motion(self, reason: str) -> None:
         """Count one motion rejected for ``reason``."""
@@ -75,14 +90,14 @@ class Rejections:
 
     def clear(self) -> None:
         """Forget every count (a new search starts)."""
-        for c in (self.states, self.pairs, self.motions, self.motion_pairs):
+        for c in (self.states, self.named_pairs, self.index_pairs, self.motions, self.motion_pairs):
             c.clear()
         self.examples.clear()
 
     def merge(self, other: Rejections) -> None:
         """Add ``other``'s counts to these."""
         self.states.update(other.states)
-        self.pairs.update(other.pairs)
+        self.named_pairs.update(other.pairs)
         self.motions.update(other.motions)
         self.motion_pairs.update(other.motion_pairs)
         for k, v in other.examples.items():
@@ -92,7 +107,8 @@ class Rejections:
         """Rejected states by robot and reason, rejected motions by reason, the ``top`` blocking pairs."""
         by_robot: dict[str, dict[str, int]] = {}
         for (robot, reason), n in sorted(self.states.items(), key=lambda kv: -kv[1]):
-            by_robot.setdefault(robot, {})[reason] = n
+            if n:
+                by_robot.setdefault(robot, {})[reason] = n
         return {
             "states": by_robot,
             "motions": dict(self.motions.most_common()),

@@ -12,7 +12,10 @@ from kinematics import KINDS, Chain, JointKind, SerialLink, solve_closure
 from kinematics import kernels as kn
 
 from ..scene import SceneRobot
-from .rejections import Rejections
+from .rejections import STATE_REASONS, Rejections
+
+NOT_CONVERGED, WRONG_MODE = kn.S_NOT_CONVERGED, kn.S_WRONG_MODE
+"""Status bits of the kernels, read once (the rejection path tests them)."""
 
 REASONS = ("closure", "working_mode", "limits", "singular", "collision")
 """Categories of invalidity, in the order they are checked."""
@@ -86,6 +89,7 @@ class RobotChecker:
         self.labels = [v.label for v in m.variables]
         self.rejections = Rejections()
         """Where the rejections of :meth:`solve_fast` are counted (a scene checker shares one)."""
+        self._keys = {reason: (sr.name, reason) for reason in STATE_REASONS}
         ref = self.reference_measures(self.x_ref)
         self.ref_signs = ref[1]
         self.chain = Chain(m)
@@ -138,13 +142,21 @@ class RobotChecker:
             return None
         status = self.kernels.ik(x_op, self.x_ref if guess is None else guess, self.params, self._x, self._info)
         if status != 0:  # not converged, false root, working mode or singular (limits are ours)
-            self.rejections.state(self.scene_robot.name, self.rejection_reason(status), x_op)
+            self._reject(self.rejection_reason(status), x_op)
             return None
         x = self._x
         if not within_limits(x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
-            self.rejections.state(self.scene_robot.name, "limits", x_op)
+            self._reject("limits", x_op)
             return None
         return x.copy()
+
+    def _reject(self, reason: str, x_op: np.ndarray) -> None:
+        """Count a refused state (the hot path: one counter; the first state of a reason kept as its example)."""
+        key = self._keys[reason]
+        states = self.rejections.states
+        states[key] += 1
+        if states[key] == 1:
+            self.rejections.examples[key] = np.array(x_op, dtype=float)
 
     def rejection_reason(self, status: int) -> str:
         """The first reason (in the order of ``REASONS``) behind a non-zero kernel status, for the last solve.
@@ -152,11 +164,11 @@ class RobotChecker:
         The kernels do not check limits here: a singular state is tested against them
         first, so that the count follows the order of the checks.
         """
-        kn, info = self.kn, self._info
-        if status & kn.S_NOT_CONVERGED:
+        if status & NOT_CONVERGED:  # S_FALSE_ROOT comes with it
             return "closure"
-        if status & kn.S_WRONG_MODE:
+        if status & WRONG_MODE:
             return "working_mode"
+        kn, info = self.kn, self._info
         if not within_limits(self._x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
             return "limits"
         for k, i in (("N", kn.I_SIGMA_N), ("A", kn.I_SIGMA_A), ("B", kn.I_SIGMA_B)):

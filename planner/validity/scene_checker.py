@@ -164,7 +164,11 @@ class SceneChecker:
         self._balls = np.zeros((max(len(self.moving), 1), 4))
         # the safety distance of each narrow-phase entry: its robot's, 0 for obstacles
         self._required = [self.clearance_of[owner[nm][0]] if nm in owner else 0.0 for nm in self._narrow_names]
-        self._hit: tuple[str, str] | None = None
+        self._hit: tuple[int, int] | None = None
+        # per narrow-phase entry: the moving robot a refused state is counted under (None: static)
+        self._blame = [owner[nm][0] if nm in owner and is_moving(nm) else None for nm in self._narrow_names]
+        self._keys = {(r, reason): (r, reason) for r in self._moving_names for reason in ("collision", "clearance")}
+        self.rejections.names = self._narrow_names
         self.static_violation = self._static_clearance(len(shapes), obstacles, allowed)
         """A pair of shapes that never move (base plates, robots at rest, obstacles) nearer than its
         clearance, (pair, distance, clearance), or None: when set, no state is valid."""
@@ -218,7 +222,7 @@ class SceneChecker:
         """Collision verdict for the poses in the buffer: compiled broad phase, FCL narrow phase on close pairs.
 
         "Collision" includes coming closer than the clearance. The pair found is left in
-        ``_hit`` (names; None when the whole-world fallback answered).
+        ``_hit`` (narrow-phase indices; None when the whole-world fallback answered).
         """
         if self.precheck:
             capsule_segments(self._P, self._half, self._A, self._B)
@@ -234,7 +238,7 @@ class SceneChecker:
                 hit = self.world.colliding_pair(self._close[:n].tolist(), self._narrow_names, self._P_all)
                 if hit is None:
                     return False
-                self._hit = (self._narrow_names[hit[0]], self._narrow_names[hit[1]])
+                self._hit = hit
                 return True
         self.n_fcl += 1
         for r in self.moving:
@@ -251,7 +255,7 @@ class SceneChecker:
             need = max(req[i], req[j])
             d = self.world.pairs_min_distance([(i, j)], names, P)
             if d <= 0.0 or d < need:
-                self._hit = (names[i], names[j])
+                self._hit = (i, j)
                 return True
         return False
 
@@ -293,7 +297,8 @@ class SceneChecker:
         self.n_checks += 1
         x = np.asarray(x, dtype=float)
         if self.static_violation is not None:
-            self._hit = self.static_violation[0]
+            a, b = self.static_violation[0]
+            self._hit = (self._narrow_names.index(a), self._narrow_names.index(b))
             self._count_collision(x)
             return False
         for i, r in enumerate(self.moving):
@@ -311,21 +316,25 @@ class SceneChecker:
         hit = self._hit
         if hit is None:  # the whole-world fallback: ask FCL which pair (rare)
             pairs = self.world.contacts(groups=self._moving_names, max_pairs=1)
-            hit = pairs[0] if pairs else None
+            names = self._narrow_names
+            hit = (names.index(pairs[0][0]), names.index(pairs[0][1])) if pairs else None
         reason = "collision"
         if hit is not None and self.max_clearance > 0.0 and not self._touching(hit):
             reason = "clearance"
-        robot = next((nm.split("/", 1)[0] for nm in hit or () if nm.split("/", 1)[0] in self.offsets_of),
-                     self._moving_names[0])
-        a, b = self.offsets_of[robot]
-        self.rejections.state(robot, reason, x[a:b])
+        blame = self._blame
+        robot = (hit is not None and (blame[hit[0]] or blame[hit[1]])) or self._moving_names[0]
+        key = self._keys[(robot, reason)]
+        states = self.rejections.states
+        states[key] += 1
+        if states[key] == 1:
+            a, b = self.offsets_of[robot]
+            self.rejections.examples[key] = np.array(x[a:b], dtype=float)
         if hit is not None:
-            self.rejections.pair(*hit)
+            self.rejections.index_pairs[hit] += 1
 
-    def _touching(self, pair: tuple[str, str]) -> bool:
-        """Whether the two named shapes, as posed in the buffer, touch (not only come within the clearance)."""
-        i, j = self._narrow_names.index(pair[0]), self._narrow_names.index(pair[1])
-        return self.world.pairs_min_distance([(i, j)], self._narrow_names, self._P_all) <= 0.0
+    def _touching(self, pair: tuple[int, int]) -> bool:
+        """Whether the two shapes (narrow-phase indices), as posed in the buffer, touch (not only come close)."""
+        return self.world.pairs_min_distance([pair], self._narrow_names, self._P_all) <= 0.0
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
         """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
