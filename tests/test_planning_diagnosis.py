@@ -154,3 +154,16 @@ def test_margin_objective_takes_an_optimizing_planner(tmp_path):
 
     with pytest.raises(PlanningError, match="needs an optimizing planner"):
         plan_scene(scene, objective="margin", planner="RRTConnect", time_limit=0.01)
+
+
+@pytest.mark.slow
+def test_a_failed_prioritized_plan_says_why_too(tmp_path):
+    """In prioritized mode the failing robot's search is diagnosed the same way, with the time of its approach."""
+    scene = load_scene(_walled_stewart(tmp_path, 1.0))
+    outcome = plan_scene(scene, seed=0, mode="prioritized")
+    assert not outcome.found and "could not be planned" in outcome.message
+    d = outcome.search_diagnosis
+    assert d["states_rejected"] > 0 and "collision" in d["rejections"]["stewart"]
+    closest = d["closest_to_goal"]["robots"]
+    assert closest["stewart"]["state"]["platform.z"] < 0.60 and closest["t"] >= 0.0
+    _assert_examples_are_true(scene, d)

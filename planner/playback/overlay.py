@@ -11,7 +11,7 @@ animation plays. Everything is plain DOM over meshcat's canvas: no network, no t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -63,7 +63,6 @@ class ViewSpec:
     """Times of the trajectory's steps [s] (for the step readout), or None for a still view."""
     floor: float = 0.0
     """Height of the grid [scene unit]."""
-    extra: dict = field(default_factory=dict)
 
     def grid_transform(self) -> np.ndarray:
         """Pose and scale of meshcat's grid (and axes): cells of :attr:`grid_cell`, centred under the target."""
@@ -92,7 +91,6 @@ class ViewSpec:
             "legend": [{"text": e.text, "color": e.color} for e in self.legend],
             "notes": list(self.notes),
             "times": None if self.step_times is None else [float(t) for t in self.step_times],
-            **self.extra,
         }
 
 
