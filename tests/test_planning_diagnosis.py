@@ -103,7 +103,7 @@ def test_an_impossible_plan_says_what_walls_the_goal_off(tmp_path):
     assert any(p.startswith("plate_") for p in top_pair) and any(p.startswith("stewart/") for p in top_pair)
     closest = d["closest_to_goal"]["robots"]["stewart"]
     assert closest["state"]["platform.z"] < 0.60  # never up to the plate's mid-plane: it did not pass
-    assert closest["length_to_goal"] > 0.19
+    assert closest["length_to_goal"] >= 0.71 - closest["state"]["platform.z"] > 0.11  # the goal is at z = 0.71
     _assert_examples_are_true(scene, d)
 
 

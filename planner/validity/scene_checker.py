@@ -167,7 +167,6 @@ class SceneChecker:
         self._hit: tuple[int, int] | None = None
         # per narrow-phase entry: the moving robot a refused state is counted under (None: static)
         self._blame = [owner[nm][0] if nm in owner and is_moving(nm) else None for nm in self._narrow_names]
-        self._keys = {(r, reason): (r, reason) for r in self._moving_names for reason in ("collision", "clearance")}
         self.rejections.names = self._narrow_names
         self.static_violation = self._static_clearance(len(shapes), obstacles, allowed)
         """A pair of shapes that never move (base plates, robots at rest, obstacles) nearer than its
@@ -323,7 +322,7 @@ class SceneChecker:
             reason = "clearance"
         blame = self._blame
         robot = (hit is not None and (blame[hit[0]] or blame[hit[1]])) or self._moving_names[0]
-        key = self._keys[(robot, reason)]
+        key = (robot, reason)
         states = self.rejections.states
         states[key] += 1
         if states[key] == 1:
