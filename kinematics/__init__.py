@@ -22,6 +22,17 @@ from .analysis.singularity import (
     scaled_blocks,
     singularity_report,
 )
+from .description.bounds import (
+    BOUNDS,
+    MAX_COUNT,
+    MAX_FILE_BYTES,
+    MAX_NESTING,
+    MAX_STRING,
+    Bound,
+    is_finite,
+    out_of_bounds,
+    structure_problem,
+)
 from .description.builder import MechanismBuilder
 from .description.library import library_names, library_path, load_mechanism, resolve_robot
 from .description.robot_file import load_robot_file, parse_robot
@@ -56,6 +67,8 @@ __all__ = [
     "check_configuration", "forward_kinematics", "forward_velocity", "inverse_kinematics",
     "inverse_velocity", "load_kernels", "motion_to_dict", "passive_velocity", "simulate_motion",
     "working_mode",
+    "BOUNDS", "MAX_COUNT", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_STRING", "Bound", "is_finite", "out_of_bounds",
+    "structure_problem",
 ]
 
 # The numeric layer (compiled kernels, solvers, velocities, motion) imports numba; it is

@@ -34,7 +34,7 @@ ROOMS: dict[str, tuple[tuple[str, ...], ...]] = {
         ("robot",),
     ),
     "planner": (
-        ("exceptions",),
+        ("exceptions", "files"),  # the foundation: error types, atomic output files
         ("scene",),
         ("geometry",),
         ("validity",),

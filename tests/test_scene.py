@@ -94,7 +94,7 @@ BAD = [
      r"robots\[0\]\.scale: robot '3sps-paper' is in 'unit' and the scene in 'm': give `scale`"),
     ("duplicate robot", _replace('name = "b"', 'name = "a"'), r"robots\[1\]\.name: duplicate robot name 'a'"),
     ("negative size", _replace("size = [0.1, 0.1, 0.1]", "size = [0.1, -0.1, 0.1]"),
-     r"obstacles\[0\]\.size: sizes must be > 0"),
+     r"obstacles\[0\]\.size\[1\]: expected a number in \(0, 1e\+06\] \(size\), got -0.1"),
     ("unknown limit", _replace("scale = 0.01\n", 'scale = 0.01\nlimits = { "leg9_p.z" = [1, 2] }\n'),
      r"robots\[0\]\.limits\.\"leg9_p\.z\": not a joint variable"),
     ("syntax error", GOOD + "[[robots]\n", r"scene\.toml: TOML syntax error"),

@@ -29,7 +29,9 @@ def evaluate(text: str, names: Mapping[str, float]) -> float:
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as e:
-        raise ExpressionError(f"expression {text!r} is not valid arithmetic ({e.msg})") from None
+        raise ExpressionError(f"expression {text!r:.200} is not valid arithmetic ({e.msg})") from None
+    except (RecursionError, MemoryError):
+        raise ExpressionError(f"expression {text!r:.200} is nested too deep") from None
 
     def ev(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
@@ -66,7 +68,9 @@ def evaluate(text: str, names: Mapping[str, float]) -> float:
     except ExpressionError:
         raise
     except (ArithmeticError, ValueError, TypeError) as e:
-        raise ExpressionError(f"cannot evaluate {text!r}: {e}") from None
+        raise ExpressionError(f"cannot evaluate {text!r:.200}: {e}") from None
+    except RecursionError:
+        raise ExpressionError(f"expression {text!r:.200} is nested too deep") from None
     if not math.isfinite(value):
         raise ExpressionError(f"expression {text!r} is not finite ({value})")
     return value

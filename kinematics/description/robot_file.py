@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..exceptions import RobotDefinitionError
+from .bounds import MAX_COUNT, MAX_FILE_BYTES, is_finite, out_of_bounds, structure_problem
 from .builder import MechanismBuilder
 from .expressions import ExpressionError, evaluate
 from .topology import Mechanism
@@ -35,6 +36,9 @@ def load_robot_file(path: str | Path) -> Mechanism:
     """Read a robot file into a :class:`Mechanism`."""
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_FILE_BYTES["robot"]:
+            raise RobotDefinitionError(f"file of {path.stat().st_size} bytes; accepted: at most "
+                                       f"{MAX_FILE_BYTES['robot']}", file=str(path))
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise RobotDefinitionError("robot file not found", file=str(path)) from None
@@ -49,6 +53,11 @@ def parse_robot(text: str, *, source: str = "<string>") -> Mechanism:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise RobotDefinitionError(f"TOML syntax error: {e}", file=source) from None
+    except RecursionError:
+        raise RobotDefinitionError("arrays or tables nested too deep to read", file=source) from None
+    problem = structure_problem(data)
+    if problem is not None:
+        raise RobotDefinitionError(problem[1], file=source, key=problem[0])
     try:
         return _Reader(data, source).mechanism()
     except RobotDefinitionError as e:
@@ -77,8 +86,8 @@ class _Reader:
                     f"unknown key {k!r}; accepted here: {', '.join(sorted(allowed))}",
                 )
 
-    def number(self, value: Any, key: str, scale: float = 1.0) -> float:
-        """A number or an expression string, times ``scale``."""
+    def number(self, value: Any, key: str, scale: float = 1.0, kind: str | None = None) -> float:
+        """A number or an expression string, within the bounds of ``kind`` (in the file's unit), times ``scale``."""
         if isinstance(value, str):
             try:
                 value = evaluate(value, self.params)
@@ -86,20 +95,28 @@ class _Reader:
                 raise self.fail(key, str(e)) from None
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(key, f"expected a number or an expression string, got {value!r}")
-        if not math.isfinite(value):
-            raise self.fail(key, f"expected a finite number, got {value!r}")
+        if not is_finite(value):
+            raise self.fail(key, f"expected a finite number, got {value!r:.40}")
+        wrong = None if kind is None else out_of_bounds(value, kind)
+        if wrong is not None:
+            raise self.fail(key, wrong)
         return float(value) * scale
 
-    def vector(self, value: Any, key: str, scale: float = 1.0) -> list[float]:
+    def count(self, items: Any, key: str) -> None:
+        """Refuse a list or table with more entries than :data:`MAX_COUNT` accepts for ``key``."""
+        if isinstance(items, list | dict) and len(items) > MAX_COUNT[key]:
+            raise self.fail(key, f"{len(items)} entries; accepted: at most {MAX_COUNT[key]}")
+
+    def vector(self, value: Any, key: str, scale: float = 1.0, kind: str = "length") -> list[float]:
         if not isinstance(value, list) or len(value) != 3:
             got = f"{len(value)} values" if isinstance(value, list) else repr(value)
-            raise self.fail(key, f"expected 3 numbers [x, y, z], got {got}: {value!r}")
-        return [self.number(v, f"{key}[{i}]", scale) for i, v in enumerate(value)]
+            raise self.fail(key, f"expected 3 numbers [x, y, z], got {got}: {value!r:.200}")
+        return [self.number(v, f"{key}[{i}]", scale, kind) for i, v in enumerate(value)]
 
-    def bounds(self, value: Any, key: str, scale: float) -> list[float | None]:
-        if not isinstance(value, list):
-            raise self.fail(key, f"expected a list of bounds, got {value!r}")
-        return [None if v in ("none", "inf", "-inf") else self.number(v, f"{key}[{i}]", scale)
+    def bounds(self, value: Any, key: str, scale: float, kinds: list[str]) -> list[float | None]:
+        if not isinstance(value, list) or len(value) > len(kinds):
+            raise self.fail(key, f"expected a list of {len(kinds)} bound(s), got {value!r:.200}")
+        return [None if v in ("none", "inf", "-inf") else self.number(v, f"{key}[{i}]", scale, kinds[i])
                 for i, v in enumerate(value)]
 
     def string(self, table: Mapping[str, Any], k: str, key: str, default: str | None = None) -> str:
@@ -122,26 +139,29 @@ class _Reader:
         params = d.get("parameters", {})
         if not isinstance(params, dict):
             raise self.fail("parameters", f"expected a table of name = value, got {params!r}")
+        self.count(params, "parameters")
         for name, value in params.items():
-            self.params[name] = self.number(value, f"parameters.{name}")
+            self.params[name] = self.number(value, f"parameters.{name}", kind="parameter")
         char = d.get("characteristic_length")
         builder = MechanismBuilder(
             self.string(d, "name", ""),
             base=self.string(d, "base", "", "base"),
             length_unit=self.string(d, "length_unit", ""),
             description=self.string(d, "description", "", ""),
-            characteristic_length=None if char is None else self.number(char, "characteristic_length"),
+            characteristic_length=None if char is None else self.number(char, "characteristic_length", kind="size"),
             parameters=self.params,
             source=self.source,
         )
         links = d.get("links", [])
         if not isinstance(links, list) or not links:
             raise self.fail("links", "expected at least one [[links]] table")
+        self.count(links, "links")
         for i, link in enumerate(links):
             self.link(builder, link, f"links[{i}]")
         constraints = d.get("constraints", [])
         if not isinstance(constraints, list):
             raise self.fail("constraints", "expected [[constraints]] tables")
+        self.count(constraints, "constraints")
         for i, c in enumerate(constraints):
             self.constraint(builder, c, f"constraints[{i}]")
         ref = d.get("reference", {})
@@ -150,8 +170,9 @@ class _Reader:
         values = {}
         for label, value in ref.items():
             comp = label.rsplit(".", 1)[-1]
-            scale = 1.0 if comp in ("x", "y", "z") else self.angle
-            values[label] = self.number(value, f'reference."{label}"', scale)
+            length = comp in ("x", "y", "z")
+            values[label] = self.number(value, f'reference."{label}"', 1.0 if length else self.angle,
+                                        "length" if length else "angle")
         builder.reference(values)
         return builder.build()
 
@@ -160,7 +181,7 @@ class _Reader:
             raise self.fail(key, f"expected a table, got {t!r}")
         kind = self.string(t, "type", key, "serial")
         name = self.string(t, "name", key)
-        radius = None if "radius" not in t else self.number(t["radius"], f"{key}.radius")
+        radius = None if "radius" not in t else self.number(t["radius"], f"{key}.radius", kind="size")
         mesh = None if "mesh" not in t else self.string(t, "mesh", key)
         if kind == "mobile":
             self.unknown_keys(t, _MOBILE_KEYS, key)
@@ -180,19 +201,20 @@ class _Reader:
             joint.upper(), ()
         )
         scales = [1.0 if c == "z" else self.angle for c in comps]
+        kinds = ["length" if c == "z" else "angle" for c in comps]
         lower = upper = None
         for k, wanted in (("stroke", "P"), ("range", "R")):
             if k in t:
                 if joint.upper() != wanted:
                     raise self.fail(f"{key}.{k}", f"'{k}' applies to {wanted} joints, this is {joint!r}")
-                b = self.bounds(t[k], f"{key}.{k}", scales[0])
+                b = self.bounds(t[k], f"{key}.{k}", scales[0], kinds[:1] * 2)
                 if len(b) != 2:
                     raise self.fail(f"{key}.{k}", f"expected [min, max], got {t[k]!r}")
                 lower, upper = [b[0]], [b[1]]
         if "lower" in t:
-            lower = self.bounds_scaled(t["lower"], f"{key}.lower", scales)
+            lower = self.bounds_scaled(t["lower"], f"{key}.lower", scales, kinds)
         if "upper" in t:
-            upper = self.bounds_scaled(t["upper"], f"{key}.upper", scales)
+            upper = self.bounds_scaled(t["upper"], f"{key}.upper", scales, kinds)
         active = t.get("active", False)
         if not (isinstance(active, bool) or (isinstance(active, list) and all(isinstance(a, str) for a in active))):
             raise self.fail(f"{key}.active", f"expected true, false or a list of components, got {active!r}")
@@ -201,17 +223,25 @@ class _Reader:
             father=self.string(t, "father", key),
             joint=joint,
             offset=self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
-            rotation=self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle),
+            rotation=self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle, "angle"),
             active=active,
             lower=lower,
             upper=upper,
-            cone=None if "cone" not in t else self.number(t["cone"], f"{key}.cone", self.angle),
+            cone=None if "cone" not in t else self.cone(t["cone"], f"{key}.cone"),
             radius=radius,
             mesh=mesh,
         )
 
-    def bounds_scaled(self, value: Any, key: str, scales: list[float]) -> list[float | None]:
-        raw = self.bounds(value, key, 1.0)
+    def cone(self, value: Any, key: str) -> float:
+        """A cone angle [rad], in (0, 180] deg."""
+        cone = self.number(value, key, self.angle)
+        wrong = out_of_bounds(math.degrees(cone), "cone")
+        if wrong is not None:
+            raise self.fail(key, f"{wrong} deg")
+        return cone
+
+    def bounds_scaled(self, value: Any, key: str, scales: list[float], kinds: list[str]) -> list[float | None]:
+        raw = self.bounds(value, key, 1.0, kinds)
         if len(raw) != len(scales):
             raise self.fail(key, f"expected {len(scales)} bound(s), one per joint variable, got {value!r}")
         return [None if v is None else v * s for v, s in zip(raw, scales, strict=True)]
@@ -233,7 +263,7 @@ class _Reader:
                              self.vector(t.get("b", [0, 0, 1]), f"{key}.b"), name=name)
         elif kind == "link":
             builder.coincide(*between, self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
-                             self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle),
+                             self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle, "angle"),
                              name=name)
         else:
             raise self.fail(f"{key}.type", f"unknown constraint type {kind!r}; accepted: point, parallel, link")

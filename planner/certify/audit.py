@@ -8,56 +8,81 @@ singularity measures by the reference implementation (``Robot.singularity_report
 joint limits re-read from the robot file and the scene, collisions in a fresh
 collision world.
 
-Between two consecutive steps of the trajectory, ``factor`` - 1 states are inserted by
-linear interpolation of the operational coordinates, and the joint solution is
-continued through them. A trajectory passes when at every state: max|F| <= 1e-9 (robot
-unit), every joint is within its limits, each sigma of N, A, B is at or above the
-robot's threshold, the orientation signs (det [N K], det [N M]) are those of the
-robot's working mode, no shape of a moving robot touches anything it may not; and at
-every step of the file the continued solution equals the stored joint values (same
-assembly branch).
+First the trajectory's claim (:mod:`planner.certify.claim`): every robot with a task has
+exactly one entry, starting at its task's start and ending at its goal, on one
+increasing time base, with the scene's models, bases, scales and thresholds. Then its
+states: between two consecutive steps, ``factor`` - 1 states are inserted by linear
+interpolation of the operational coordinates, and the joint solution is continued
+through them. A trajectory passes when at every state: max|F| <= 1e-9 (robot unit),
+every joint is within its limits, each sigma of N, A, B is at or above the robot's
+threshold, the orientation signs (det [N K], det [N M]) are those of the robot's
+working mode, no shape of a moving robot touches anything it may not; and at every step
+of the file the continued solution equals the stored joint values (same assembly
+branch) and the stored sigmas are the measured ones.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from kinematics import JointKind, SerialLink, solve_closure
+from kinematics import JointKind, SerialLink, out_of_bounds, solve_closure
 
+from ..exceptions import PlannerError
 from ..geometry import CollisionWorld, RobotGeometry, derive_geometry, obstacle_shape
 from ..scene import Scene, SceneRobot, rest_configuration
+from .claim import TASK_TOLERANCE, Problem, entry_problems, task_problems, time_problems
 
 RESIDUAL_TOL = 1e-9
 """Largest accepted max|F| [robot length unit]."""
 
+SIGMA_TOL = 1e-6
+"""Largest accepted difference between a stored sigma and the measured one (absolute, plus as much relative)."""
+
+MAX_PROBLEMS = 50
+"""Problems kept in a report (every problem is counted)."""
+
 
 @dataclass
 class ValidationReport:
-    """Outcome of a re-validation."""
+    """Outcome of a re-validation: whether the trajectory holds its claim, and each reason it does not."""
 
     ok: bool = True
+    """No problem found."""
     factor: int = 10
+    """States checked per step of the trajectory."""
     checked_states: int = 0
+    """States whose kinematics and collisions were checked."""
     problems: list[str] = field(default_factory=list)
+    """The first :data:`MAX_PROBLEMS` problems, for people ("robot 'a', step 3: ...")."""
+    details: list[Problem] = field(default_factory=list)
+    """The same problems with their robot, place and reason."""
+    n_problems: int = 0
+    """Every problem found (also those not kept)."""
     min_sigma: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Per robot, the smallest sigma of N, A, B met."""
     min_clearance: float = math.inf
+    """Smallest clearance at the stored steps [scene unit]."""
     max_residual: float = 0.0
+    """Largest max|F| met [robot unit]."""
 
-    def add(self, problem: str, limit: int = 50) -> None:
+    def add(self, problem: Problem) -> None:
+        """Record one problem (the report is then not ok)."""
         self.ok = False
-        if len(self.problems) < limit:
-            self.problems.append(problem)
+        self.n_problems += 1
+        if len(self.details) < MAX_PROBLEMS:
+            self.details.append(problem)
+            self.problems.append(str(problem))
 
     def as_dict(self) -> dict:
         return {
             "ok": self.ok, "factor": self.factor, "checked_states": self.checked_states,
-            "problems": self.problems, "min_sigma": self.min_sigma,
+            "problems": self.problems, "n_problems": self.n_problems, "min_sigma": self.min_sigma,
             "min_clearance": self.min_clearance if math.isfinite(self.min_clearance) else None,
-            "max_residual": self.max_residual,
+            "max_residual": self.max_residual, "task_tolerance": TASK_TOLERANCE,
         }
 
 
@@ -86,70 +111,84 @@ def revalidate(
     *,
     factor: int = 10,
     progress: Callable[[int, int], None] | None = None,
+    tasks: Collection[str] | None = None,
 ) -> ValidationReport:
-    """Re-check trajectories ``robots`` (the "robots" entries of a trajectory file) in ``scene``.
+    """Re-check the trajectory ``robots`` (a trajectory file's "robots" entries) in ``scene``: its claim, its states.
 
-    Every robot of the scene without an entry stays where :func:`rest_configuration` puts it.
+    Args:
+        scene: the scene the trajectory was planned in.
+        robots: the entries (as :func:`read_trajectory` checked them, or as planning built them).
+        factor: states checked per step, an integer in [1, 1000].
+        progress: ``progress(i, n)`` after each checked state.
+        tasks: the robots whose tasks the trajectory carries out, each with one entry;
+            default every robot of the scene with a task. The others stay where
+            :func:`rest_configuration` puts them (at their task's start, or their reference).
+
+    Raises:
+        PlannerError: ``factor`` or ``tasks`` is not accepted.
     """
+    wrong = out_of_bounds(factor, "factor") if isinstance(factor, int) and not isinstance(factor, bool) else \
+        f"expected an integer, got {factor!r}"
+    if wrong is not None:
+        raise PlannerError(f"re-validation factor: {wrong}")
+    claimed = _claimed_tasks(scene, tasks)
     rep = ValidationReport(factor=factor)
+    for problem in entry_problems(scene, robots, claimed):
+        rep.add(problem)
+    if not rep.ok:
+        return rep
     entries = {r["name"]: r for r in robots}
-    for name in entries:
-        if name not in [r.name for r in scene.robots]:
-            rep.add(f"robot {name!r} of the trajectory is not in the scene")
-            return rep
+    moving = [sr for sr in scene.robots if sr.name in entries]
+    data = {sr.name: _stored_steps(sr, entries[sr.name]) for sr in moving}
+    for problem in time_problems([sr.name for sr in moving], {n: d[0] for n, d in data.items()}):
+        rep.add(problem)
+    if not rep.ok:
+        return rep
+    for sr in moving:
+        for problem in task_problems(sr, entries[sr.name]["steps"], *data[sr.name]):
+            rep.add(problem)
     geoms = {r.name: derive_geometry(r) for r in scene.robots}
     world = CollisionWorld(
         [s.shape for g in geoms.values() for s in g.shapes],
         [(obstacle_shape(o), o.T_world_obstacle) for o in scene.obstacles],
         [p for g in geoms.values() for p in g.allowed_pairs],
     )
-    moving: list[SceneRobot] = []
     for sr in scene.robots:
-        if sr.name in entries:
-            moving.append(sr)
-        else:
+        if sr.name not in entries:
             link_poses = sr.robot.model.transforms_numeric(rest_configuration(sr))
             world.set_group_poses(sr.name, geoms[sr.name].poses(sr.T_world_base, link_poses))
-    data = _stored_steps(rep, moving, entries)
-    if data is not None:
-        _Audit(rep, world, geoms, moving, data).run(progress)
+    _Audit(rep, world, geoms, moving, data, entries).run(progress)
     return rep
 
 
-def _stored_steps(rep: ValidationReport, moving: list[SceneRobot],
-                  entries: dict[str, dict]) -> dict[str, tuple[np.ndarray, np.ndarray]] | None:
-    """Per moving robot: the stored times (n,) and joint values (n, n_x); None (and a problem) when they do not fit."""
-    data = {}
-    for sr in moving:
-        e = entries[sr.name]
-        m = sr.robot.model
-        names = [v.name for v in m.variables]
-        if [v["name"] for v in e["variables"]] != names:
-            rep.add(f"{sr.name}: the trajectory's variables do not match robot model {sr.model!r}")
-            return None
-        if list(e["operational"]) != [m.variables[i].label for i in m.operational]:
-            rep.add(f"{sr.name}: operational variables {e['operational']} do not match the model")
-            return None
-        q = np.array([[s["q"][n] for n in names] for s in e["steps"]])
-        t = np.array([s["t"] for s in e["steps"]])
-        data[sr.name] = (t, q)
-    n_steps = {len(d[0]) for d in data.values()}
-    if len(n_steps) != 1 or min(n_steps) < 1:
-        rep.add(f"robots have different numbers of steps: {sorted(n_steps)}; a joint trajectory shares one time base")
-        return None
-    for sr in moving:
-        if not np.allclose(data[sr.name][0], data[moving[0].name][0]):
-            rep.add(f"{sr.name}: time base differs from {moving[0].name}'s")
-            return None
-    return data
+def _claimed_tasks(scene: Scene, tasks: Collection[str] | None) -> list[str]:
+    """The robots whose tasks are claimed: ``tasks``, each a robot with a task, or every robot with a task."""
+    with_task = [sr.name for sr in scene.robots if sr.task is not None]
+    if tasks is None:
+        return with_task
+    wrong = [n for n in tasks if n not in with_task]
+    if wrong:
+        raise PlannerError(f"tasks {wrong}: not robots with a task in scene {scene.name!r}; robots with a task: "
+                           f"{with_task}")
+    return list(tasks)
+
+
+def _stored_steps(sr: SceneRobot, e: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The stored times (n,) and joint values (n, n_x) of the entry ``e`` of ``sr``, in model order."""
+    names = [v.name for v in sr.robot.model.variables]
+    q = np.array([[float(s["q"][n]) for n in names] for s in e["steps"]], dtype=float).reshape(-1, len(names))
+    t = np.array([float(s["t"]) for s in e["steps"]], dtype=float)
+    return t, q
 
 
 class _Audit:
     """The state-by-state check of the stored steps, ``rep.factor`` states per step."""
 
     def __init__(self, rep: ValidationReport, world: CollisionWorld, geoms: dict[str, RobotGeometry],
-                 moving: list[SceneRobot], data: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+                 moving: list[SceneRobot], data: dict[str, tuple[np.ndarray, np.ndarray]],
+                 entries: dict[str, dict]) -> None:
         self.rep, self.world, self.geoms, self.moving, self.data = rep, world, geoms, moving, data
+        self.entries = entries
         self.tables = {sr.name: _limit_table(sr) for sr in moving}
         self.ref_signs = {}
         for sr in moving:
@@ -172,7 +211,7 @@ class _Audit:
                     self.check_robot(sr, k, f, where)
                 if world.in_collision():
                     pairs = world.contacts(max_pairs=3)
-                    rep.add(f"at {where}: collision {', '.join(f'{a} - {b}' for a, b in pairs)}")
+                    rep.add(Problem(None, where, f"collision {', '.join(f'{a} - {b}' for a, b in pairs)}"))
                 if f in (0.0, 1.0):
                     rep.min_clearance = min(rep.min_clearance, world.clearance().distance)
                 if progress is not None:
@@ -189,22 +228,27 @@ class _Audit:
         x0 = self.current[sr.name].copy()
         x0[op] = target[op]
         free = sorted(set(m.active) | set(m.passive))
-        res = solve_closure(m.f_numeric, m.jacobian_numeric, x0, free=free, tol=1e-13, max_iter=50,
-                            scale=sr.robot.mechanism.length_scale())
-        x = res.x
-        resid = float(np.max(np.abs(m.f_numeric(x)))) if m.n_equations else 0.0
-        rep.max_residual = max(rep.max_residual, resid)
-        if resid > RESIDUAL_TOL:
-            rep.add(f"{sr.name} at {where}: closure not satisfied, max|F| = {resid:.3g}")
+        with np.errstate(all="ignore"):
+            res = solve_closure(m.f_numeric, m.jacobian_numeric, x0, free=free, tol=1e-13, max_iter=50,
+                                scale=sr.robot.mechanism.length_scale())
+            x = res.x
+            resid = float(np.max(np.abs(m.f_numeric(x)))) if m.n_equations else 0.0
+        if not resid <= RESIDUAL_TOL or not np.all(np.isfinite(x)):  # a NaN residual fails too
+            rep.add(Problem(sr.name, where, f"closure not satisfied, max|F| = {resid:.3g}"))
             return
+        rep.max_residual = max(rep.max_residual, resid)
         if f in (0.0, 1.0):
             scale = m.column_scale(sr.robot.mechanism.length_scale())
             dev = float(np.max(np.abs((x - q[k])[free] / scale[free]))) if free else 0.0
-            if dev > 1e-6:
-                rep.add(f"{sr.name} at {where}: continued solution differs from the stored joint "
-                        f"values by {dev:.3g} (scaled): another assembly branch")
+            if not dev <= 1e-6:
+                rep.add(Problem(sr.name, where, f"the continued solution differs from the stored joint values by "
+                                f"{dev:.3g} (scaled): another assembly branch"))
         self.check_limits(sr, x, where)
-        self.check_singularities(sr, x, where)
+        try:
+            self.check_singularities(sr, x, where, k if f in (0.0, 1.0) else None)
+        except np.linalg.LinAlgError as e:
+            rep.add(Problem(sr.name, where, f"the singularity measures cannot be computed ({e})"))
+            return
         self.current[sr.name] = x
         self.world.set_group_poses(sr.name, self.geoms[sr.name].poses(sr.T_world_base, m.transforms_numeric(x)))
 
@@ -213,23 +257,29 @@ class _Audit:
         lo, hi, cones = self.tables[sr.name]
         bad = np.nonzero((x < lo - 1e-9) | (x > hi + 1e-9))[0]
         for i in bad[:3]:
-            self.rep.add(f"{sr.name} at {where}: {m.variables[i].label} = {x[i]:.6g} outside "
-                         f"[{lo[i]:.6g}, {hi[i]:.6g}]")
+            self.rep.add(Problem(sr.name, where, f"joint limit: {m.variables[i].label} = {x[i]:.6g} outside "
+                                 f"[{lo[i]:.6g}, {hi[i]:.6g}]"))
         for irx, iry, cone, link in cones:
             tilt = math.acos(max(-1.0, min(1.0, math.cos(x[irx]) * math.cos(x[iry]))))
             if tilt > cone + 1e-9:
-                self.rep.add(f"{sr.name} at {where}: {link} tilted {math.degrees(tilt):.3f} deg beyond "
-                             f"its cone {math.degrees(cone):.3f} deg")
+                self.rep.add(Problem(sr.name, where, f"cone limit: {link} tilted {math.degrees(tilt):.3f} deg "
+                                     f"beyond its cone {math.degrees(cone):.3f} deg"))
 
-    def check_singularities(self, sr: SceneRobot, x: np.ndarray, where: str) -> None:
+    def check_singularities(self, sr: SceneRobot, x: np.ndarray, where: str, k: int | None) -> None:
+        """Thresholds and working-mode signs at ``x``; at a stored step ``k``, the stored sigmas too."""
         rep = self.rep
         ms = sr.robot.singularity_report(x).measures
         for key in "NAB":
             rep.min_sigma[sr.name][key] = min(rep.min_sigma[sr.name][key], ms[key].sigma)
-            if ms[key].sigma < sr.thresholds[key]:
-                rep.add(f"{sr.name} at {where}: sigma({key}) = {ms[key].sigma:.4g} below threshold "
-                        f"{sr.thresholds[key]:g}")
+            if not ms[key].sigma >= sr.thresholds[key]:
+                rep.add(Problem(sr.name, where, f"near-singular: sigma({key}) = {ms[key].sigma:.4g} below the "
+                                f"threshold {sr.thresholds[key]:g}"))
+            if k is not None:
+                stored = float(self.entries[sr.name]["steps"][k]["sigma"][key])
+                if not abs(stored - ms[key].sigma) <= SIGMA_TOL * (1.0 + abs(ms[key].sigma)):
+                    rep.add(Problem(sr.name, where, f"the stored sigma({key}) = {stored:.6g} is not the measured "
+                                    f"{ms[key].sigma:.6g}"))
         signs = (ms["A"].det_sign, ms["B"].det_sign)
         if signs != self.ref_signs[sr.name]:
-            rep.add(f"{sr.name} at {where}: orientation signs {signs} differ from the working "
-                    f"mode's {self.ref_signs[sr.name]}")
+            rep.add(Problem(sr.name, where, f"left the working mode: orientation signs {signs} differ from the "
+                            f"working mode's {self.ref_signs[sr.name]}"))

@@ -1,11 +1,13 @@
-"""Trajectory documents (JSON): built from planned steps, written atomically, read with schema checks.
+"""Trajectory documents (JSON): built from planned steps, written atomically (read by :mod:`.reader`).
 
 Schema (version 1)::
 
     {
       "format": "parakin-trajectory", "version": 1,
       "found": true,
-      "scene": "scenes/tripod-cell.toml", "scene_sha256": "<hex>",
+      "scene": "scenes/tripod-cell.toml",       # the scene file as given to the planner
+      "scene_from_trajectory": "../scenes/tripod-cell.toml",   # the same, relative to this file's folder
+      "scene_sha256": "<hex>",
       "length_unit": "m",
       "planner": "RRTConnect", "seed": 0, "mode": "joint",
       "timings": {"planning_s": ..., "simplify_s": ..., "validation_s": ..., "total_s": ...},
@@ -19,11 +21,18 @@ Schema (version 1)::
           "steps": [{"t": 0.0, "x_op": [...],
                      "q": {"x0": ..., ...},     # every variable, robot base frame, robot unit / rad
                      "sigma": {"N": ..., "A": ..., "B": ...},
-                     "clearance": ...}, ...]   # scene unit
+                     "clearance": ...}, ...]   # scene unit (null: nothing to measure against)
       }, ...],
       "validation": {"ok": true, "factor": 10, "checked_states": ..., "problems": [...],
-                     "min_sigma": {...}, "min_clearance": ...}
+                     "min_sigma": {...}, "min_clearance": ..., "max_residual": ...,
+                     "task_tolerance": 1e-06}   # of first/last state vs. start/goal (certify.claim)
     }
+
+The claim of a trajectory: every robot of the scene with a task has exactly one entry,
+whose first state is its task's start and last state its task's goal (within
+``task_tolerance``), all entries share one increasing time base, and every state in
+between (at ``factor`` times the steps' resolution) is valid; robots without a task stay
+where the scene puts them and have no entry.
 """
 
 from __future__ import annotations
@@ -31,37 +40,35 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import PlannerError
+from ..files import write_atomic
 from ..planning import RobotSteps
 from ..scene import Scene
-
-FORMAT = "parakin-trajectory"
-VERSION = 1
-
-
-class TrajectoryFileError(PlannerError):
-    """A trajectory file is missing, unreadable or does not follow the schema."""
+from .reader import FORMAT, VERSION
 
 
 def write_json_atomic(path: str | Path, data: Any) -> Path:
-    """Write JSON to ``path`` through a temporary file in the same folder: never half-written."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=1, allow_nan=False)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write JSON to ``path`` through a temporary file in the same folder: never half-written; the umask's mode."""
+    return write_atomic(path, lambda f: json.dump(data, f, indent=1, allow_nan=False))
+
+
+def with_scene_path(document: dict, scene_file: Path | None, path: str | Path) -> dict:
+    """The document to write at ``path``, with its scene (absolute ``scene_file``) relative to that folder too."""
+    if scene_file is None:
+        return document
+    folder = Path(path).resolve().parent
+    return {**document, "scene_from_trajectory": os.path.relpath(scene_file, folder)}
+
+
+def scene_candidates(document: dict, path: str | Path) -> list[Path]:
+    """Where the scene of the trajectory file at ``path`` may be: relative to the file's folder, then as given."""
+    out = []
+    if isinstance(document.get("scene_from_trajectory"), str):
+        out.append(Path(path).resolve().parent / document["scene_from_trajectory"])
+    out.append(Path(document["scene"]))
+    return out
 
 
 def robot_entries(steps: list[RobotSteps]) -> list[dict]:
@@ -85,7 +92,7 @@ def _robot_entry(steps: RobotSteps) -> dict:
                 "x_op": [float(v) for v in x_op],
                 "q": {v.name: float(q[v.index]) for v in m.variables},
                 "sigma": {key: float(sigma[key]) for key in "NAB"},
-                "clearance": float(clearance),
+                "clearance": float(clearance) if math.isfinite(clearance) else None,
             }
             for t, x_op, q, sigma, clearance in zip(steps.t, steps.x_op, steps.q, steps.sigma, steps.clearance,
                                                     strict=True)
@@ -108,63 +115,3 @@ def trajectory_document(scene: Scene, robots: list[dict], *, found: bool, header
         "robots": robots,
         "validation": validation,
     }
-
-
-def _require(d: Any, key: str, kind: type | tuple, where: str, file: str) -> Any:
-    if not isinstance(d, dict) or key not in d:
-        raise TrajectoryFileError(f"{file}: {where}: missing key {key!r}")
-    v = d[key]
-    if not isinstance(v, kind) or (kind in (int, float) and isinstance(v, bool)):
-        raise TrajectoryFileError(f"{file}: {where}.{key}: expected {getattr(kind, '__name__', kind)}, got {v!r:.80}")
-    return v
-
-
-def read_trajectory(path: str | Path) -> dict:
-    """Read and check a trajectory file; raises TrajectoryFileError naming the file and key."""
-    path = Path(path)
-    f = str(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise TrajectoryFileError(f"{f}: trajectory file not found") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise TrajectoryFileError(f"{f}: cannot read: {e}") from None
-    except json.JSONDecodeError as e:
-        raise TrajectoryFileError(f"{f}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise TrajectoryFileError(f"{f}: not a parakin trajectory (key 'format' must be {FORMAT!r})")
-    if data.get("version") != VERSION:
-        raise TrajectoryFileError(f"{f}: version {data.get('version')!r} unsupported; accepted: {VERSION}")
-    for key, kind in (("found", bool), ("scene", str), ("scene_sha256", str), ("planner", str),
-                      ("seed", int), ("robots", list), ("validation", dict)):
-        _require(data, key, kind, "trajectory", f)
-    _require(data["validation"], "ok", bool, "validation", f)
-    for i, r in enumerate(data["robots"]):
-        w = f"robots[{i}]"
-        for key, kind in (("name", str), ("model", str), ("base_pose", list), ("operational", list),
-                          ("variables", list), ("thresholds", dict), ("steps", list), ("scale", (int, float))):
-            _require(r, key, kind, w, f)
-        bp = r["base_pose"]
-        if len(bp) != 4 or any(not isinstance(row, list) or len(row) != 4 for row in bp):
-            raise TrajectoryFileError(f"{f}: {w}.base_pose: expected a 4x4 matrix")
-        names = [v.get("name") for v in r["variables"] if isinstance(v, dict)]
-        last_t = -math.inf
-        for k, s in enumerate(r["steps"]):
-            ws = f"{w}.steps[{k}]"
-            t = _require(s, "t", (int, float), ws, f)
-            if not math.isfinite(t) or t < last_t:
-                raise TrajectoryFileError(f"{f}: {ws}.t: times must increase, got {t} after {last_t}")
-            last_t = t
-            q = _require(s, "q", dict, ws, f)
-            missing = [n for n in names if n not in q]
-            if missing:
-                raise TrajectoryFileError(f"{f}: {ws}.q: missing variables {missing[:5]}")
-            bad = [n for n, v in q.items()
-                   if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)]
-            if bad:
-                raise TrajectoryFileError(f"{f}: {ws}.q.{bad[0]}: expected a finite number, got {q[bad[0]]!r}")
-            xop = _require(s, "x_op", list, ws, f)
-            if len(xop) != len(r["operational"]):
-                raise TrajectoryFileError(f"{f}: {ws}.x_op: expected {len(r['operational'])} values, got {len(xop)}")
-            _require(s, "sigma", dict, ws, f)
-    return data

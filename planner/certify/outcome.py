@@ -16,7 +16,7 @@ from ..planning import PlanCandidate, PlanResult, SearchRequest, search_scene
 from ..scene import Scene
 from ..validity import SceneChecker
 from .audit import ValidationReport, revalidate
-from .document import robot_entries, trajectory_document, write_json_atomic
+from .document import robot_entries, trajectory_document, with_scene_path, write_json_atomic
 
 
 @dataclass
@@ -39,6 +39,8 @@ class PlanOutcome:
     """Wall times [s]."""
     checker: SceneChecker | None = None
     """The validity checker used (its counters hold the statistics)."""
+    scene_file: Path | None = None
+    """The scene file, absolute (written relative to the trajectory too), or None for a scene without a file."""
 
 
 def plan_scene(
@@ -130,23 +132,29 @@ def certified_outcome(scene: Scene, candidate: PlanCandidate, *, factor: int = 1
             progress("validating", time.perf_counter() - t2, i)
 
     robots = robot_entries(c.steps)
-    report = revalidate(scene, robots, factor=factor, progress=validation_progress)
+    report = revalidate(scene, robots, factor=factor, progress=validation_progress,
+                        tasks=[s.robot.name for s in c.steps])
     timings = c.timings
     timings["validation_s"] = time.perf_counter() - t2
     timings["total_s"] = time.perf_counter() - c.started
     traj = trajectory_document(scene, robots, found=report.ok, header=c.header, timings=timings, stats=c.stats,
                                validation=report.as_dict())
+    scene_file = scene.path.resolve() if scene.path else None
     if not report.ok:
         msg = ("the planned path FAILED the independent re-validation and is not a solution: "
                + "; ".join(report.problems[:5]))
         return PlanOutcome(False, msg, trajectory=traj, result=c.result, validation=report, checker=c.checker,
-                           timings=timings)
+                           timings=timings, scene_file=scene_file)
     return PlanOutcome(True, c.message, trajectory=traj, result=c.result, validation=report, checker=c.checker,
-                       timings=timings)
+                       timings=timings, scene_file=scene_file)
 
 
 def write_trajectory(outcome: PlanOutcome, path: str | Path) -> Path:
-    """Write the outcome's trajectory atomically (only a re-validated one)."""
+    """Write the outcome's trajectory atomically (only a re-validated one), with the umask's mode.
+
+    The scene is named as given to the planner and relative to the trajectory's folder
+    (``scene_from_trajectory``), so that ``parakin validate`` finds it from any directory.
+    """
     if outcome.trajectory is None or not outcome.found:
         raise PlannerError("no validated trajectory to write")
-    return write_json_atomic(path, outcome.trajectory)
+    return write_json_atomic(path, with_scene_path(outcome.trajectory, outcome.scene_file, path))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 
 from kinematics import KinematicsError
@@ -13,6 +14,27 @@ from ..exceptions import PlannerError
 
 COMMANDS = ("inspect", "move", "check", "plan", "validate", "animate", "map")
 """Subcommands, each a module ``planner.commands.<name>`` with ``add_arguments`` and ``run``."""
+
+INTERNAL_ERROR = 3
+"""Exit status of an internal error (1: a negative answer, INVALID or no path; 2: an input error)."""
+
+INPUTS = ("robot", "scene", "trajectory")
+"""Arguments naming the input files of the commands, in the order an internal error names them."""
+
+
+def one_line(text: str, limit: int = 2000) -> str:
+    """A message on one line (newlines of multi-part messages become "; "), at most ``limit`` characters."""
+    flat = "; ".join(part.strip() for part in text.splitlines() if part.strip())
+    return flat if len(flat) <= limit else f"{flat[:limit]}..."
+
+
+def internal_error(args: argparse.Namespace, e: BaseException) -> str:
+    """The message of an exception no command expected: it says so, names the input and asks for a report."""
+    inputs = [f"{getattr(args, a)}" for a in INPUTS if isinstance(getattr(args, a, None), str)]
+    what = f" on {', '.join(repr(i) for i in inputs)}" if inputs else ""
+    return (f"parakin {args.command}: internal error{what}: {type(e).__name__}: {one_line(str(e), 300)}. "
+            f"This is a bug in parakin, not in your input: please report it with the input file(s) and this "
+            f"message (PARAKIN_TRACEBACK=1 shows the traceback).")
 
 
 def _load(name: str):
@@ -56,11 +78,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(modules[args.command].run(args) or 0)
     except (KinematicsError, PlannerError) as e:
-        print(f"parakin {args.command}: error: {e}", file=sys.stderr)
+        print(f"parakin {args.command}: error: {one_line(str(e))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"parakin {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of our output went away (| head): nothing to tell it
+        sys.stderr.close()
+        return 1
+    except Exception as e:  # whatever else escapes a command is a parakin bug, and said to be one
+        if os.environ.get("PARAKIN_TRACEBACK"):
+            raise
+        print(internal_error(args, e), file=sys.stderr)
+        return INTERNAL_ERROR
 
 
 if __name__ == "__main__":

@@ -13,8 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +20,7 @@ import numpy as np
 from kinematics import Robot, motion_to_dict, simulate_motion
 
 from ..exceptions import PlannerError
+from ..files import write_atomic as write_file_atomic
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -65,19 +64,8 @@ def parse_waypoints(text: str, labels: list[str], angle_scale: list[float]) -> n
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and os.replace."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """Write ``text`` to ``path`` through a temporary file and os.replace, with the umask's mode."""
+    write_file_atomic(path, lambda f: f.write(text))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,7 +1,13 @@
-"""Re-run the independent re-validation of a trajectory file; exit non-zero if anything fails.
+"""Check a trajectory file's whole claim independently; exit 1 if anything fails, 2 on a bad file.
 
-Checks the scene file's content hash, then every state at FACTOR times the file's
-resolution: closure, joint limits, singularity thresholds, working mode, collisions.
+The claim: every robot of the scene with a task has exactly one entry, whose first state
+is its task's start and last its goal (within a scaled operational distance of 1e-6:
+lengths divided by the robot's characteristic length, angles in rad), all entries share
+one increasing time base, robots without a task stay where the scene puts them; and at
+FACTOR times the file's resolution every state is valid: closure, joint limits,
+singularity thresholds, working mode, collisions. The scene is found relative to the
+trajectory file (then as named in it); its content hash must match, or --scene FILE checks
+against the given scene with a warning naming both hashes.
 """
 
 from __future__ import annotations
@@ -11,32 +17,74 @@ import hashlib
 import sys
 from pathlib import Path
 
-from ..certify import TrajectoryFileError, read_trajectory, revalidate
-from ..exceptions import PlannerError
+from kinematics import BOUNDS, out_of_bounds
+
+from ..certify import TASK_TOLERANCE, TrajectoryFileError, read_trajectory, revalidate, scene_candidates
 from ..scene import load_scene
+
+
+def factor_argument(text: str) -> int:
+    """``--factor``: an integer in the bounds of "factor" (argparse reports the error and exits 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    wrong = out_of_bounds(value, "factor")
+    if wrong is not None:
+        raise argparse.ArgumentTypeError(wrong)
+    return value
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``parakin validate``."""
     p.add_argument("trajectory", metavar="TRAJECTORY", help="trajectory file (.json)")
-    p.add_argument("--scene", help="scene file (default: the one named in the trajectory)")
-    p.add_argument("--factor", type=int, default=10, help="resolution factor (default 10)")
+    p.add_argument("--scene", help="check against this scene file (default: the trajectory's; a different content "
+                   "hash is then a warning, not an error)")
+    p.add_argument("--factor", type=factor_argument, default=10,
+                   help=f"states checked per step, {BOUNDS['factor'].describe()} (default 10)")
+
+
+def scene_file(args: argparse.Namespace, data: dict) -> Path:
+    """The scene to check against: --scene, else the trajectory's (relative to its file, then as named)."""
+    if args.scene:
+        path = Path(args.scene)
+        if not path.is_file():
+            raise TrajectoryFileError(f"{args.scene}: scene file not found (--scene)")
+        return path
+    candidates = scene_candidates(data, args.trajectory)
+    for path in candidates:
+        if path.is_file():
+            return path
+    tried = ", ".join(repr(str(p)) for p in candidates)
+    raise TrajectoryFileError(f"{args.trajectory}: its scene is not found (tried {tried}); give --scene FILE")
+
+
+def check_hash(args: argparse.Namespace, data: dict, path: Path) -> None:
+    """The scene's content is the one planned in; with --scene, a different one is a warning."""
+    try:
+        sha = hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as e:
+        raise TrajectoryFileError(f"{path}: cannot read the scene file: {e}") from None
+    if sha == data["scene_sha256"]:
+        return
+    if args.scene:
+        print(f"parakin validate: warning: scene {str(path)!r} has sha256 {sha}, the trajectory was planned in "
+              f"a scene with sha256 {data['scene_sha256']}; checking against {str(path)!r} as asked", file=sys.stderr)
+        return
+    raise TrajectoryFileError(f"{args.trajectory}: scene {str(path)!r} changed since planning (sha256 {sha}, the "
+                              f"trajectory has {data['scene_sha256']}); give --scene {path} to check against it "
+                              f"anyway")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``parakin validate``."""
+    """Run ``parakin validate``: 0 VALID, 1 INVALID (each problem by robot, step and reason)."""
     data = read_trajectory(args.trajectory)
-    scene_path = Path(args.scene or data["scene"])
-    if not scene_path.is_file():
-        raise TrajectoryFileError(f"{args.trajectory}: scene {str(scene_path)!r} not found (give --scene)")
-    sha = hashlib.sha256(scene_path.read_bytes()).hexdigest()
-    if sha != data["scene_sha256"]:
-        raise PlannerError(f"{args.trajectory}: scene {str(scene_path)!r} changed since planning "
-                           f"(sha256 {sha[:12]}..., the trajectory has {data['scene_sha256'][:12]}...)")
+    path = scene_file(args, data)
+    check_hash(args, data, path)
     if not data["found"]:
-        print(f"{args.trajectory}: the trajectory is marked as not found", file=sys.stderr)
+        print(f"{args.trajectory}: INVALID: the trajectory is marked as not found")
         return 1
-    scene = load_scene(scene_path)
+    scene = load_scene(path)
 
     def progress(i: int, n: int) -> None:
         if sys.stderr.isatty() and (i % 50 == 0 or i == n):
@@ -47,10 +95,13 @@ def run(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     if report.ok:
         sig = ", ".join(f"{r}: N {s['N']:.3g} A {s['A']:.3g} B {s['B']:.3g}" for r, s in report.min_sigma.items())
-        print(f"{args.trajectory}: VALID ({report.checked_states} states at {args.factor}x; min sigma {sig}; "
-              f"min clearance {report.min_clearance:.4g} {scene.length_unit}; max|F| {report.max_residual:.2g})")
+        print(f"{args.trajectory}: VALID ({report.checked_states} states at {args.factor}x; every task from its "
+              f"start to its goal within {TASK_TOLERANCE:g} (scaled); min sigma {sig}; min clearance "
+              f"{report.min_clearance:.4g} {scene.length_unit}; max|F| {report.max_residual:.2g})")
         return 0
-    print(f"{args.trajectory}: INVALID ({len(report.problems)} problems shown)")
+    shown = f", {len(report.problems)} shown" if len(report.problems) < report.n_problems else ""
+    print(f"{args.trajectory}: INVALID ({report.n_problems} problems{shown}; {report.checked_states} states checked "
+          f"at {args.factor}x)")
     for p in report.problems:
         print(f"  {p}")
     return 1

@@ -14,6 +14,7 @@ from typing import Any
 import umsgpack
 from numpy.typing import ArrayLike
 
+from ..files import output_mode
 from .meshcat_commands import RecordingWindow, prepare_scene, send_scene, viewer_js, visualizer
 from .visuals import Keyframes, VisualShape
 
@@ -143,7 +144,7 @@ def write_html(path: str | os.PathLike[str], html: str) -> Path:
     directory = target.parent
     if not directory.is_dir():
         raise FileNotFoundError(f"cannot write {target}: directory {directory} does not exist")
-    mode = target.stat().st_mode & 0o777 if target.exists() else 0o644
+    mode = output_mode(target)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:

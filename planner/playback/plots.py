@@ -10,6 +10,8 @@ import numpy as np
 
 from kinematics import solve_closure
 
+from ..files import output_mode
+
 
 def _figure():
     import matplotlib
@@ -24,7 +26,9 @@ def save_atomic(fig, path: str | Path) -> Path:
     """Save a matplotlib figure through a temporary file in the same folder."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    mode = output_mode(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
+    os.fchmod(fd, mode)  # mkstemp's 0600 would ignore the umask
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110)

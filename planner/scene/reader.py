@@ -14,7 +14,19 @@ from typing import Any
 
 import numpy as np
 
-from kinematics import KinematicsError, Robot, euler_xyz_to_matrix, homogeneous, resolve_robot
+from kinematics import (
+    MAX_COUNT,
+    MAX_FILE_BYTES,
+    JointKind,
+    KinematicsError,
+    Robot,
+    euler_xyz_to_matrix,
+    homogeneous,
+    is_finite,
+    out_of_bounds,
+    resolve_robot,
+    structure_problem,
+)
 
 from ..exceptions import SceneError
 from .model import (
@@ -43,15 +55,23 @@ def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES["scene"]:
+            raise SceneError(f"file of {size} bytes; accepted: at most {MAX_FILE_BYTES['scene']}", file=str(path))
         raw = path.read_bytes()
     except FileNotFoundError:
         raise SceneError("scene file not found", file=str(path)) from None
-    except OSError as e:
+    except (OSError, ValueError) as e:
         raise SceneError(f"cannot read scene file: {e}", file=str(path)) from None
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise SceneError(f"TOML syntax error: {e}", file=str(path)) from None
+    except RecursionError:
+        raise SceneError("arrays or tables nested too deep to read", file=str(path)) from None
+    problem = structure_problem(data)
+    if problem is not None:
+        raise SceneError(problem[1], file=str(path), key=problem[0])
     return _SceneReader(data, path, hashlib.sha256(raw).hexdigest()).scene()
 
 
@@ -83,22 +103,43 @@ class _SceneReader:
                                 f"unknown key {k!r}; accepted here: {', '.join(sorted(allowed))}")
         return t
 
-    def number(self, v: Any, key: str) -> float:
+    def number(self, v: Any, key: str, kind: str | None = None) -> float:
+        """A number, finite and within the bounds of ``kind`` (kinematics.BOUNDS) when given."""
         if isinstance(v, bool) or not isinstance(v, int | float):
-            raise self.fail(key, f"expected a number, got {v!r}")
-        if not math.isfinite(v):
-            raise self.fail(key, f"expected a finite number, got {v!r}")
+            raise self.fail(key, f"expected a number, got {v!r:.80}")
+        if not is_finite(v):
+            raise self.fail(key, f"expected a finite number, got {v!r:.40}")
+        wrong = None if kind is None else out_of_bounds(v, kind)
+        if wrong is not None:
+            raise self.fail(key, wrong)
         return float(v)
 
-    def numbers(self, v: Any, key: str, n: int | None = None) -> list[float]:
+    def numbers(self, v: Any, key: str, n: int | None = None, kind: str | None = None) -> list[float]:
         if not isinstance(v, list) or (n is not None and len(v) != n):
-            raise self.fail(key, f"expected {n or 'a list of'} numbers, got {v!r}")
-        return [self.number(x, f"{key}[{i}]") for i, x in enumerate(v)]
+            raise self.fail(key, f"expected {n or 'a list of'} numbers, got {v!r:.80}")
+        return [self.number(x, f"{key}[{i}]", kind) for i, x in enumerate(v)]
+
+    def string(self, t: dict, k: str, key: str, default: str) -> str:
+        """The string at ``t[k]`` (``default`` when absent)."""
+        v = t.get(k, default)
+        if not isinstance(v, str):
+            raise self.fail(f"{key}.{k}" if key else k, f"expected a string, got {v!r:.80}")
+        return v
+
+    def table_list(self, t: dict, k: str, key: str) -> list:
+        """The array of tables ``t[k]`` (empty when absent), at most MAX_COUNT[k] long."""
+        v = t.get(k, [])
+        where = f"{key}.{k}" if key else k
+        if not isinstance(v, list):
+            raise self.fail(where, f"expected an array of tables ([[{k}]]), got {v!r:.80}")
+        if k in MAX_COUNT and len(v) > MAX_COUNT[k]:
+            raise self.fail(where, f"{len(v)} entries; accepted: at most {MAX_COUNT[k]}")
+        return v
 
     def pose(self, t: Any, key: str) -> np.ndarray:
         t = self.keys(t, {"translation", "rotation"}, key)
-        p = self.numbers(t.get("translation", [0, 0, 0]), f"{key}.translation", 3)
-        r = [a * self.angle for a in self.numbers(t.get("rotation", [0, 0, 0]), f"{key}.rotation", 3)]
+        p = self.numbers(t.get("translation", [0, 0, 0]), f"{key}.translation", 3, "length")
+        r = [a * self.angle for a in self.numbers(t.get("rotation", [0, 0, 0]), f"{key}.rotation", 3, "angle")]
         return homogeneous(euler_xyz_to_matrix(*r), np.array(p))
 
     def color(self, v: Any, key: str, default) -> tuple[float, float, float, float]:
@@ -118,8 +159,8 @@ class _SceneReader:
     def scene(self) -> Scene:
         d = self.keys(self.d, _SCENE_KEYS, "")
         unit = self.units(d)
-        robots_raw = d.get("robots", [])
-        if not isinstance(robots_raw, list) or not robots_raw:
+        robots_raw = self.table_list(d, "robots", "")
+        if not robots_raw:
             raise self.fail("robots", "expected at least one [[robots]] table")
         robots = []
         for i, r in enumerate(robots_raw):
@@ -127,20 +168,20 @@ class _SceneReader:
             if robots[-1].name in [x.name for x in robots[:-1]]:
                 raise self.fail(f"robots[{i}].name", f"duplicate robot name {robots[-1].name!r}")
         obstacles = []
-        for i, o in enumerate(d.get("obstacles", [])):
+        for i, o in enumerate(self.table_list(d, "obstacles", "")):
             obstacles.append(self.obstacle(o, f"obstacles[{i}]"))
             if obstacles[-1].name in [x.name for x in obstacles[:-1]]:
                 raise self.fail(f"obstacles[{i}].name", f"duplicate obstacle name {obstacles[-1].name!r}")
         self.check_bases_apart(robots)
         return Scene(
-            name=str(d.get("name", self.path.stem)),
+            name=self.string(d, "name", "", self.path.stem),
             path=self.path,
             sha256=self.sha,
             length_unit=unit,
             robots=tuple(robots),
             obstacles=tuple(obstacles),
             planning=self.planning(d),
-            description=str(d.get("description", "")),
+            description=self.string(d, "description", "", ""),
         )
 
     def units(self, d: dict) -> str:
@@ -163,14 +204,21 @@ class _SceneReader:
         mode = p.get("mode", "joint")
         if mode not in ("joint", "prioritized"):
             raise self.fail("planning.mode", f"unknown mode {mode!r}; accepted: joint, prioritized")
+        objective = p.get("objective", "length")
+        if objective not in ("length", "margin"):
+            raise self.fail("planning.objective", f"unknown objective {objective!r:.80}; accepted: length, margin")
+        simplify = p.get("simplify", True)
+        if not isinstance(simplify, bool):
+            raise self.fail("planning.simplify", f"expected true or false, got {simplify!r:.80}")
         return PlanningSettings(
-            planner=str(p.get("planner", "RRTConnect")),
-            time=self.number(p.get("time", 10.0), "planning.time"),
-            seed=int(self.number(p.get("seed", 0), "planning.seed")),
-            resolution=None if "resolution" not in p else self.number(p["resolution"], "planning.resolution"),
+            planner=self.string(p, "planner", "planning", "RRTConnect"),
+            time=self.number(p.get("time", 10.0), "planning.time", "planning time"),
+            seed=int(self.number(p.get("seed", 0), "planning.seed", "seed")),
+            resolution=None if "resolution" not in p else self.number(p["resolution"], "planning.resolution",
+                                                                      "resolution"),
             mode=mode,
-            simplify=bool(p.get("simplify", True)),
-            objective=str(p.get("objective", "length")),
+            simplify=simplify,
+            objective=objective,
         )
 
     def robot(self, t: Any, key: str, scene_unit: str) -> SceneRobot:
@@ -187,7 +235,9 @@ class _SceneReader:
         if "task" in t:
             task = self.task(t["task"], f"{key}.task", robot, bounds, t)
         allowed = self.allowed_collisions(t, key, model, robot)
-        radius = None if "radius" not in t else self.number(t["radius"], f"{key}.radius")
+        radius = None if "radius" not in t else self.number(t["radius"], f"{key}.radius", "size")
+        self.check_scene_sizes(robot, scale, radius, key)
+        self.check_strokes(robot, limits, key, model)
         return SceneRobot(
             name=name,
             model=model,
@@ -215,16 +265,15 @@ class _SceneReader:
             robot.analysis  # noqa: B018 - assemble now, so a broken robot is reported here
         except KinematicsError as e:
             raise self.fail(f"{key}.model", str(e)) from None
+        except (OSError, ValueError) as e:  # a name no file system accepts (too long, a NUL byte)
+            raise self.fail(f"{key}.model", f"cannot open robot {model!r:.80}: {e}") from None
         return model, robot
 
     def scale(self, t: dict, key: str, model: str, robot: Robot, scene_unit: str) -> float:
         """Scene length per robot length: given, 1 for the same unit, or the ratio of two known units."""
         robot_unit = robot.mechanism.length_unit
         if "scale" in t:
-            scale = self.number(t["scale"], f"{key}.scale")
-            if scale <= 0:
-                raise self.fail(f"{key}.scale", f"expected a positive number, got {scale}")
-            return scale
+            return self.number(t["scale"], f"{key}.scale", "scale")
         if robot_unit == scene_unit:
             return 1.0
         if robot_unit in LENGTH_IN_METRES and scene_unit in LENGTH_IN_METRES:
@@ -236,9 +285,7 @@ class _SceneReader:
         th = self.keys(t.get("thresholds", {}), {"N", "A", "B"}, f"{key}.thresholds")
         thresholds = {k: 1e-3 for k in "NAB"}
         for k, v in th.items():
-            thresholds[k] = self.number(v, f"{key}.thresholds.{k}")
-            if thresholds[k] < 0:
-                raise self.fail(f"{key}.thresholds.{k}", f"expected >= 0, got {v}")
+            thresholds[k] = self.number(v, f"{key}.thresholds.{k}", "threshold")
         return thresholds
 
     def bounds(self, t: dict, key: str, robot: Robot) -> dict[str, tuple[float, float]]:
@@ -246,7 +293,7 @@ class _SceneReader:
         labels, op_labels = _labels(robot)
         bounds = {}
         for lab, v in self.keys(t.get("bounds", {}), set(op_labels), f"{key}.bounds").items():
-            lo, hi = self.numbers(v, f'{key}.bounds."{lab}"', 2)
+            lo, hi = self.numbers(v, f'{key}.bounds."{lab}"', 2, "length" if labels[lab].is_length else "angle")
             s = 1.0 if labels[lab].is_length else self.angle
             if not lo < hi:
                 raise self.fail(f'{key}.bounds."{lab}"', f"expected [low, high] with low < high, got {v!r}")
@@ -271,8 +318,13 @@ class _SceneReader:
                 if link not in [ln.name for ln in robot.mechanism.links]:
                     raise self.fail(k2, f"no link {link!r} in robot {model!r}")
                 cones[link] = self.number(v, k2) * self.angle
+                wrong = out_of_bounds(math.degrees(cones[link]), "cone")
+                if wrong is not None:
+                    raise self.fail(k2, f"{wrong} deg")
             elif lab in labels:
-                lo, hi = self.numbers(v, k2, 2)
+                lo, hi = self.numbers(v, k2, 2, "length" if labels[lab].is_length else "angle")
+                if not lo < hi:
+                    raise self.fail(k2, f"expected [low, high] with low < high, got {v!r}")
                 s = 1.0 if labels[lab].is_length else self.angle
                 limits[lab] = (lo * s, hi * s)
             else:
@@ -282,7 +334,7 @@ class _SceneReader:
 
     def allowed_collisions(self, t: dict, key: str, model: str, robot: Robot) -> list[frozenset[str]]:
         allowed = []
-        for i, pair in enumerate(t.get("allowed_collisions", [])):
+        for i, pair in enumerate(self.table_list(t, "allowed_collisions", key)):
             if not (isinstance(pair, list) and len(pair) == 2 and all(p in robot.mechanism.link_names for p in pair)):
                 raise self.fail(f"{key}.allowed_collisions[{i}]",
                                 f"expected two link names of robot {model!r}, got {pair!r}")
@@ -305,7 +357,7 @@ class _SceneReader:
             conf = {}
             for lab, v in vals.items():
                 s = 1.0 if labels[lab].is_length else self.angle
-                value = self.number(v, f'{key}.{which}."{lab}"') * s
+                value = self.number(v, f'{key}.{which}."{lab}"', "length" if labels[lab].is_length else "angle") * s
                 lo, hi = bounds[lab]
                 if not lo <= value <= hi:
                     raise self.fail(f'{key}.{which}."{lab}"', f"value {v} is outside the bounds "
@@ -332,17 +384,42 @@ class _SceneReader:
             if path.suffix.lower() not in MESH_SUFFIXES:
                 raise self.fail(f"{key}.file",
                                 f"unsupported mesh format {path.suffix!r}; accepted: {', '.join(MESH_SUFFIXES)}")
-            if not path.is_file():
+            try:
+                found = path.is_file()
+            except (OSError, ValueError) as e:  # a name no file system accepts (too long, a NUL byte)
+                raise self.fail(f"{key}.file", f"cannot open mesh file {f!r:.80}: {e}") from None
+            if not found:
                 raise self.fail(f"{key}.file", f"mesh file {str(path)!r} not found")
-            scale = self.number(t.get("scale", 1.0), f"{key}.scale")
-            if scale <= 0:
-                raise self.fail(f"{key}.scale", f"expected a positive number, got {scale}")
+            scale = self.number(t.get("scale", 1.0), f"{key}.scale", "scale")
             return Obstacle(name, shape, (), pose, path, scale, color)
         n = {"box": 3, "cylinder": 2, "capsule": 2, "sphere": 1}[shape]
-        size = self.numbers(t.get("size"), f"{key}.size", n)
-        if any(s <= 0 for s in size):
-            raise self.fail(f"{key}.size", f"sizes must be > 0, got {size}")
+        size = self.numbers(t.get("size"), f"{key}.size", n, "size")
         return Obstacle(name, shape, tuple(size), pose, None, 1.0, color)
+
+    def check_scene_sizes(self, robot: Robot, scale: float, radius: float | None, key: str) -> None:
+        """The robot's size and its link radius, once scaled to the scene, within the bounds of scene lengths."""
+        size = robot.mechanism.length_scale() * scale
+        wrong = out_of_bounds(size, "scene size")
+        if wrong is not None:
+            raise self.fail(f"{key}.scale", f"the robot's characteristic length x scale: {wrong}")
+        if radius is not None:
+            wrong = out_of_bounds(radius * scale, "scene size")
+            if wrong is not None:
+                raise self.fail(f"{key}.radius", f"radius x scale: {wrong}")
+
+    def check_strokes(self, robot: Robot, limits: dict, key: str, model: str) -> None:
+        """Every prismatic joint needs a stroke [min > 0, max]: its link's collision tubes are derived from it."""
+        for ln in robot.mechanism.links:
+            if getattr(getattr(ln, "joint", None), "kind", None) is not JointKind.P:
+                continue
+            label = f"{ln.name}.z"
+            lim = ln.joint.limits
+            lo, hi = limits.get(label, ((lim.lower or [None])[0], (lim.upper or [None])[0]))
+            if lo is None or hi is None or not 0 < lo < hi:
+                where = "the scene" if label in limits else f"robot {model!r}"
+                raise self.fail(f'{key}.limits."{label}"', f"prismatic joint {label} needs a stroke [min, max] "
+                                f"with 0 < min < max for its telescoping collision tubes; {where} gives "
+                                f"[{lo}, {hi}]")
 
     def check_bases_apart(self, robots: list[SceneRobot]) -> None:
         """Two bases closer than their base plates' radii overlap: refuse the scene."""

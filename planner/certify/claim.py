@@ -1,0 +1,151 @@
+"""What a trajectory claims about its scene, checked before its states are: entries, tasks, time base.
+
+A trajectory claims that the robots it names, each exactly once, go from their task's
+start to their task's goal, together on one increasing time base, with the scene's
+models, bases, scales and thresholds; and that every robot of the scene it does not
+name stays where the scene puts it. Its states are checked afterwards by the audit of
+:mod:`planner.certify.audit`; these checks are what make a path cut short, reversed, with
+a robot's entry deleted or doubled, refused even though every state on it is valid.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Collection
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scene import Scene, SceneRobot
+
+TASK_TOLERANCE = 1e-6
+"""Largest distance of a trajectory's first (last) state from its task's start (goal).
+
+Measured in the scaled operational space planning searches in (lengths divided by the
+robot's characteristic length L, angles in rad): the goal tolerance of the planners that
+reach the goal state exactly, and the planner writes the task's own values at both ends."""
+
+XOP_TOLERANCE = 1e-9
+"""Largest difference, in the same scaled space, between a step's ``x_op`` and the operational part of its ``q``."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One reason a trajectory is not what it claims: the robot (or None), the place, and why."""
+
+    robot: str | None
+    """The robot concerned, or None for the whole trajectory."""
+    where: str
+    """The place: "step 12", "between steps 11 and 12 (0.30)", "entry 2", or ""."""
+    reason: str
+    """What is wrong, with the values."""
+
+    def __str__(self) -> str:
+        head = ", ".join(p for p in (f"robot {self.robot!r}" if self.robot else "", self.where) if p)
+        return f"{head}: {self.reason}" if head else self.reason
+
+
+def entry_problems(scene: Scene, robots: list[dict], tasks: Collection[str]) -> list[Problem]:
+    """Structural problems of the entries ``robots``: unknown, doubled, missing or extra robots, wrong models.
+
+    ``tasks``: the robots whose tasks the trajectory must carry out (each needs an entry).
+    An empty result means every entry belongs to exactly one robot of ``tasks`` and
+    matches its scene robot's model, variables, base, scale and thresholds.
+    """
+    problems: list[Problem] = []
+    by_name = {sr.name: sr for sr in scene.robots}
+    seen: dict[str, int] = {}
+    for i, e in enumerate(robots):
+        name = e["name"]
+        if name in seen:
+            problems.append(Problem(name, f"entry {i}", f"a second entry for this robot (the first is entry "
+                                    f"{seen[name]}); each robot moves along one path"))
+            continue
+        seen[name] = i
+        if name not in by_name:
+            problems.append(Problem(name, f"entry {i}", f"not a robot of scene {scene.name!r} "
+                                    f"(robots: {', '.join(by_name)})"))
+        elif name not in tasks:
+            has = "has a task the trajectory does not claim" if by_name[name].task else "has no task"
+            problems.append(Problem(name, f"entry {i}", f"this robot {has}: it stays where the scene puts it, "
+                                    f"so the trajectory must not move it"))
+        else:
+            problems.extend(Problem(name, f"entry {i}", p) for p in _mismatches(by_name[name], e))
+    for name in tasks:
+        if name not in seen:
+            problems.append(Problem(name, "", "the robot has a task in the scene but no entry in the trajectory "
+                                    "(it would stay at its start: the task is not carried out)"))
+    return problems
+
+
+def _mismatches(sr: SceneRobot, e: dict) -> list[str]:
+    """How an entry differs from its scene robot (model, variables, operational labels, base, scale, thresholds)."""
+    m = sr.robot.model
+    out = []
+    if e["model"] != sr.model:
+        out.append(f"model {e['model']!r:.80} differs from the scene's {sr.model!r}")
+    if [(v["name"], v["label"]) for v in e["variables"]] != [(v.name, v.label) for v in m.variables]:
+        out.append(f"the variables do not match robot model {sr.model!r}")
+    if list(e["operational"]) != list(sr.operational_labels):
+        out.append(f"operational variables {e['operational']!r:.120} differ from the model's "
+                   f"{list(sr.operational_labels)}")
+    if not np.allclose(np.array(e["base_pose"], dtype=float), sr.T_world_base, rtol=0.0, atol=1e-9):
+        out.append("base_pose differs from the robot's base in the scene")
+    if not math.isclose(float(e["scale"]), sr.scale, rel_tol=1e-12):
+        out.append(f"scale {e['scale']} differs from the scene's {sr.scale}")
+    for k in "NAB":
+        if float(e["thresholds"][k]) != sr.thresholds[k]:
+            out.append(f"threshold {k} = {e['thresholds'][k]} differs from the scene's {sr.thresholds[k]}")
+    return out
+
+
+def operational_scale(sr: SceneRobot) -> np.ndarray:
+    """Per operational variable: L for a length, 1 for an angle: dividing by it gives planning's scaled space."""
+    m = sr.robot.model
+    L = sr.robot.mechanism.length_scale()
+    return np.array([L if m.variables[i].is_length else 1.0 for i in m.operational])
+
+
+def task_problems(sr: SceneRobot, steps: list[dict], t: np.ndarray, q: np.ndarray) -> list[Problem]:
+    """The entry of ``sr`` starts at its task's start, ends at its goal, and its x_op agree with its q.
+
+    ``t`` (n,) and ``q`` (n, n_x) are the entry's stored times and joint values.
+    """
+    problems = []
+    m = sr.robot.model
+    op = list(m.operational)
+    s = operational_scale(sr)
+    last = len(steps) - 1
+    for which, k in (("start", 0), ("goal", last)):
+        task = np.array([getattr(sr.task, which)[label] for label in sr.operational_labels])
+        d = float(np.linalg.norm((q[k][op] - task) / s))
+        if not d <= TASK_TOLERANCE:
+            state = "first" if k == 0 else "last"
+            problems.append(Problem(sr.name, f"step {k}", f"the {state} state is {d:.3g} away from the task's "
+                                    f"{which} (scaled operational distance; tolerance {TASK_TOLERANCE:g})"))
+    for k, step in enumerate(steps):
+        d = float(np.max(np.abs((np.array(step["x_op"], dtype=float) - q[k][op]) / s)))
+        if not d <= XOP_TOLERANCE:
+            problems.append(Problem(sr.name, f"step {k}", f"x_op differs from the operational values of q by "
+                                    f"{d:.3g} (scaled)"))
+            break
+    return problems
+
+
+def time_problems(names: list[str], times: dict[str, np.ndarray]) -> list[Problem]:
+    """All entries share one time base (same steps, same times) that strictly increases."""
+    problems = []
+    first = names[0]
+    for name in names:
+        t = times[name]
+        if len(t) != len(times[first]):
+            problems.append(Problem(name, "", f"{len(t)} steps where {first!r} has {len(times[first])}: a "
+                                    f"trajectory shares one time base"))
+        elif not np.array_equal(t, times[first]):
+            k = int(np.argmax(t != times[first]))
+            problems.append(Problem(name, f"step {k}", f"time {t[k]} differs from {first!r}'s {times[first][k]}"))
+        bad = np.nonzero(np.diff(t) <= 0)[0]
+        if bad.size:
+            k = int(bad[0]) + 1
+            problems.append(Problem(name, f"step {k}", f"time {t[k]} does not come after {t[k - 1]}"))
+    return problems

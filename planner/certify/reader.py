@@ -1,0 +1,187 @@
+"""Reading trajectory files: JSON checked against the schema of :mod:`planner.certify.document` and the bounds.
+
+Every number is finite and within ``kinematics.BOUNDS``, every string at most
+``MAX_STRING`` characters, every list within ``MAX_COUNT``, the nesting within
+``MAX_NESTING``; an error names the file, the key path (``robots[1].steps[4].q.x3``),
+the value and what is accepted. Whether the trajectory fits its scene (robots, tasks,
+variables) is :mod:`planner.certify.claim`'s question.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+from kinematics import MAX_COUNT, MAX_FILE_BYTES, is_finite, out_of_bounds, structure_problem
+
+from ..exceptions import PlannerError
+
+FORMAT = "parakin-trajectory"
+VERSION = 1
+
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+_LENGTH_COMPONENTS = ("x", "y", "z")
+_KIND_NAMES = {bool: "true or false", str: "a string", int: "an integer", list: "a list", dict: "an object"}
+
+
+class TrajectoryFileError(PlannerError):
+    """A trajectory file is missing, unreadable or does not follow the schema."""
+
+
+def read_trajectory(path: str | Path) -> dict:
+    """Read and check a trajectory file; raises TrajectoryFileError naming the file, the key and the value."""
+    path = Path(path)
+    data = _parse(path)
+    _Schema(str(path)).document(data)
+    return data
+
+
+def _parse(path: Path) -> Any:
+    """The JSON value of the file, refused when too big, not JSON, or nested or stringed beyond the bounds."""
+    f = str(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES["trajectory"]:
+            raise TrajectoryFileError(f"{f}: file of {size} bytes; accepted: at most {MAX_FILE_BYTES['trajectory']}")
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise TrajectoryFileError(f"{f}: trajectory file not found") from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise TrajectoryFileError(f"{f}: cannot read: {e}") from None
+    try:
+        data = json.loads(text, parse_constant=_no_constant)
+    except json.JSONDecodeError as e:
+        raise TrajectoryFileError(f"{f}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    except RecursionError:
+        raise TrajectoryFileError(f"{f}: arrays or objects nested too deep to read") from None
+    except ValueError as e:  # NaN / Infinity, or an integer too long to convert
+        raise TrajectoryFileError(f"{f}: not valid JSON: {e}") from None
+    problem = structure_problem(data)
+    if problem is not None:
+        raise TrajectoryFileError(f"{f}: {problem[0]}: {problem[1]}")
+    return data
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number JSON accepts (and not a finite number)")
+
+
+class _Schema:
+    """The schema checks of one file; ``fail`` raises naming the file and the key path."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+
+    def fail(self, where: str, message: str) -> TrajectoryFileError:
+        return TrajectoryFileError(f"{self.file}: {where}: {message}")
+
+    def require(self, d: Any, key: str, kind: type | tuple, where: str) -> Any:
+        if not isinstance(d, dict):
+            raise self.fail(where, f"expected an object, got {d!r:.80}")
+        if key not in d:
+            raise self.fail(where, f"missing key {key!r}")
+        v = d[key]
+        if not isinstance(v, kind) or (kind in (int, float, (int, float)) and isinstance(v, bool)):
+            raise self.fail(f"{where}.{key}", f"expected {_KIND_NAMES.get(kind, 'a number')}, got {v!r:.80}")
+        return v
+
+    def number(self, v: Any, where: str, kind: str) -> float:
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.fail(where, f"expected a number, got {v!r:.80}")
+        if not is_finite(v):
+            raise self.fail(where, f"expected a finite number, got {v!r:.40}")
+        wrong = out_of_bounds(v, kind)
+        if wrong is not None:
+            raise self.fail(where, wrong)
+        return float(v)
+
+    def strings(self, v: Any, where: str) -> list[str]:
+        if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
+            raise self.fail(where, f"expected a list of strings, got {v!r:.80}")
+        return v
+
+    def document(self, data: Any) -> None:
+        """The top level, then every robot entry."""
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise TrajectoryFileError(f"{self.file}: not a parakin trajectory (key 'format' must be {FORMAT!r})")
+        if data.get("version") != VERSION or isinstance(data.get("version"), bool):
+            raise TrajectoryFileError(f"{self.file}: version {data.get('version')!r:.40} unsupported; "
+                                      f"accepted: {VERSION}")
+        for key, kind in (("found", bool), ("scene", str), ("scene_sha256", str), ("planner", str),
+                          ("seed", int), ("robots", list), ("validation", dict)):
+            self.require(data, key, kind, "trajectory")
+        if not _SHA256.fullmatch(data["scene_sha256"]):
+            raise self.fail("scene_sha256", f"expected 64 lowercase hex digits, got {data['scene_sha256']!r:.80}")
+        if "scene_from_trajectory" in data:
+            self.require(data, "scene_from_trajectory", str, "trajectory")
+        self.number(data["seed"], "seed", "seed")
+        self.require(data["validation"], "ok", bool, "validation")
+        robots = data["robots"]
+        if len(robots) > MAX_COUNT["robots"]:
+            raise self.fail("robots", f"{len(robots)} entries; accepted: at most {MAX_COUNT['robots']}")
+        for i, r in enumerate(robots):
+            self.robot(r, f"robots[{i}]")
+
+    def robot(self, r: Any, w: str) -> None:
+        """One robot entry: its keys, its base pose, its variables, then its steps."""
+        for key, kind in (("name", str), ("model", str), ("base_pose", list), ("operational", list),
+                          ("variables", list), ("thresholds", dict), ("steps", list), ("scale", (int, float))):
+            self.require(r, key, kind, w)
+        self.number(r["scale"], f"{w}.scale", "scale")
+        bp = r["base_pose"]
+        if len(bp) != 4 or any(not isinstance(row, list) or len(row) != 4 for row in bp):
+            raise self.fail(f"{w}.base_pose", "expected a 4x4 matrix")
+        for a, row in enumerate(bp):
+            for b, v in enumerate(row):
+                self.number(v, f"{w}.base_pose[{a}][{b}]", "length")
+        for k in "NAB":
+            self.number(self.require(r["thresholds"], k, (int, float), f"{w}.thresholds"), f"{w}.thresholds.{k}",
+                        "threshold")
+        operational = self.strings(r["operational"], f"{w}.operational")
+        names = self.variables(r["variables"], f"{w}.variables")
+        steps = r["steps"]
+        if not steps or len(steps) > MAX_COUNT["steps"]:
+            raise self.fail(f"{w}.steps", f"{len(steps)} steps; accepted: 1 to {MAX_COUNT['steps']}")
+        last_t = None
+        for k, s in enumerate(steps):
+            t = self.step(s, f"{w}.steps[{k}]", names, len(operational))
+            if last_t is not None and not t > last_t:
+                raise self.fail(f"{w}.steps[{k}].t", f"times must increase, got {t!r} after {last_t!r}")
+            last_t = t
+
+    def variables(self, v: list, w: str) -> dict[str, str]:
+        """Variable name -> its kind of number ("length" or "angle", from its label's component)."""
+        names: dict[str, str] = {}
+        for j, var in enumerate(v):
+            for key in ("name", "label", "kind"):
+                self.require(var, key, str, f"{w}[{j}]")
+            if var["name"] in names:
+                raise self.fail(f"{w}[{j}].name", f"duplicate variable {var['name']!r:.80}")
+            names[var["name"]] = "length" if var["label"].rsplit(".", 1)[-1] in _LENGTH_COMPONENTS else "angle"
+        return names
+
+    def step(self, s: Any, ws: str, names: dict[str, str], n_op: int) -> float:
+        """One step: its time, every variable once, x_op, sigma and clearance within bounds; returns the time."""
+        t = self.number(self.require(s, "t", (int, float), ws), f"{ws}.t", "time")
+        q = self.require(s, "q", dict, ws)
+        missing = [n for n in names if n not in q]
+        if missing:
+            raise self.fail(f"{ws}.q", f"missing variables {missing[:5]}")
+        extra = [n for n in q if n not in names]
+        if extra:
+            raise self.fail(f"{ws}.q", f"variables {extra[:5]} are not in the entry's 'variables'")
+        for n, v in q.items():
+            self.number(v, f"{ws}.q.{n}", names[n])
+        xop = self.require(s, "x_op", list, ws)
+        if len(xop) != n_op:
+            raise self.fail(f"{ws}.x_op", f"expected {n_op} values (one per operational variable), got {len(xop)}")
+        for j, v in enumerate(xop):
+            self.number(v, f"{ws}.x_op[{j}]", "length")
+        sigma = self.require(s, "sigma", dict, ws)
+        for k in "NAB":
+            self.number(self.require(sigma, k, (int, float), f"{ws}.sigma"), f"{ws}.sigma.{k}", "sigma")
+        if s.get("clearance") is not None:
+            self.number(s["clearance"], f"{ws}.clearance", "clearance")
+        return t
