@@ -56,8 +56,9 @@ BOUNDS: dict[str, Bound] = {
     "cone": Bound(0.0, 180.0, low_open=True, what="cone angles of U and S joints [deg]"),
     "parameter": Bound(-MAX_COORDINATE, MAX_COORDINATE, what="named parameters of a robot file"),
     "scale": Bound(1e-6, 1e6, what="a scene robot's scale (scene length per robot length), a mesh's scale"),
-    "scene size": Bound(0.0, MAX_COORDINATE, low_open=True, what="a scene robot's size (its characteristic "
-                        "length x scale) and link radius x scale [scene unit]"),
+    "scene size": Bound(1e-6, MAX_COORDINATE, what="a scene robot's sizes once scaled to the scene: its "
+                        "characteristic length, link radius, prismatic stroke minimum and travel, times scale "
+                        "[scene unit]"),
     "threshold": Bound(0.0, 1e3, what="singularity thresholds on the scaled sigma of N, A, B"),
     "planning time": Bound(0.0, 1e6, low_open=True, what="planning time limit [s]"),
     "resolution": Bound(0.0, 1.0, low_open=True, what="planning resolution (fraction of the space's extent)"),

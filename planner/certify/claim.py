@@ -120,7 +120,7 @@ def task_problems(sr: SceneRobot, steps: list[dict], t: np.ndarray, q: np.ndarra
         task = np.array([getattr(sr.task, which)[label] for label in sr.operational_labels])
         d = float(np.linalg.norm((q[k][op] - task) / s))
         if not d <= TASK_TOLERANCE:
-            state = "first" if k == 0 else "last"
+            state = "first" if which == "start" else "last"
             problems.append(Problem(sr.name, f"step {k}", f"the {state} state is {d:.3g} away from the task's "
                                     f"{which} (scaled operational distance; tolerance {TASK_TOLERANCE:g})"))
     for k, step in enumerate(steps):

@@ -238,4 +238,7 @@ def obstacle_shape(o: Obstacle) -> CollisionShape:
         return capsule(o.name, o.size[0], o.size[1], "obstacles")
     if o.shape == "sphere":
         return sphere(o.name, o.size[0], "obstacles")
-    return mesh_shape(o.name, load_mesh(o.file, o.scale), "obstacles")
+    try:
+        return mesh_shape(o.name, load_mesh(o.file, o.scale), "obstacles")
+    except CollisionGeometryError as e:  # say which obstacle of the scene the mesh file is
+        raise CollisionGeometryError(f"mesh obstacle {o.name!r}: {e.detail}", file=e.file or str(o.file)) from None

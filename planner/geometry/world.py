@@ -28,10 +28,13 @@ _Sphere = fcl.Sphere
 
 # One contact, no contact details: the cheapest yes/no narrow phase.
 _FIRST_HIT = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
-# fcl computes separated primitive pairs in closed form only without signed distance;
-# the signed request (GJK/EPA) is used for penetrating pairs only.
+# fcl computes separated primitive pairs in closed form only without signed distance.
+# Penetrating pairs get their depth from the contact query (MPR, a bounded number of
+# iterations), not from fcl's signed distance (EPA), which never returns for a small
+# shape deep in a large round one (a sphere of radius 1e5 m) and aborts the process on
+# others (a 1 mm capsule in a cylinder 1e6 m long: "ClassifyBorderEdge").
 _UNSIGNED = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=False)
-_SIGNED = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
+_CONTACT = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
 # The broad phase prunes box pairs whose distance is not below the bound returned by the
 # callback; overlapping boxes are at distance 0, so once a penetration is found the bound
 # is kept slightly positive to keep visiting overlapping pairs in search of a deeper one.
@@ -46,11 +49,11 @@ class Clearance:
     (sphere, box, cylinder pairs, triangles of meshes) are exact to rounding; other
     separated pairs (e.g. cylinder or capsule against a box) come from GJK, whose error
     was seen up to about 1e-6 m for cylinders and up to a few 1e-4 m for capsule caps.
-    Penetrating pairs get fcl's signed distance (EPA): minus the penetration depth for
-    primitive pairs, to about 1e-6 m; for pairs involving a mesh the value is 0 or an
-    unreliable negative number, as fcl treats meshes as surfaces. Penetrating sphere pairs
-    are computed here in closed form, because fcl's signed query does not return for
-    nearly concentric spheres.
+    Penetrating pairs get minus the penetration depth of fcl's contact query (MPR), which
+    agrees with its signed distance (EPA) for primitive pairs to about 1e-6 m and, unlike
+    it, always returns; for pairs involving a mesh the value is 0 or an unreliable
+    negative number, as fcl treats meshes as surfaces. Penetrating sphere pairs are
+    computed here in closed form.
     """
 
     distance: float
@@ -129,12 +132,11 @@ def _pair_distance(o1: Any, o2: Any, state: _DistanceState) -> tuple[bool, float
     d = result.min_distance
     if d <= 0.0:  # fcl's unsigned query reports -1 for most intersecting pairs
         if type(result.o1) is _Sphere and type(result.o2) is _Sphere:
-            # fcl's signed sphere-sphere query (libccd EPA) never returns for nearly
-            # concentric spheres; the closed form is exact anyway.
+            # the closed form is exact (and fcl's signed query never returns for nearly
+            # concentric spheres)
             result = _sphere_penetration(o1, o2, result.o1, result.o2)
         else:
-            result = _DistanceResult()
-            _distance(o1, o2, _SIGNED, result)
+            result = _contact_penetration(o1, o2, result)
         d = min(result.min_distance, 0.0)
     if d < state.distance:
         state.distance = d
@@ -153,6 +155,21 @@ class _Witness:
         self.nearest_points = points
         self.o1 = g1
         self.o2 = g2
+
+
+def _contact_penetration(o1: Any, o2: Any, unsigned: Any) -> Any:
+    """Minus the penetration depth of fcl's contact query, with witnesses on either side of its contact point.
+
+    Touching pairs the contact query does not see as intersecting keep the unsigned result.
+    """
+    result = _CollisionResult()
+    _collide(o1, o2, _CONTACT, result)
+    if not result.is_collision:
+        return unsigned
+    c = result.contacts[0]
+    half = 0.5 * c.penetration_depth * np.asarray(c.normal, dtype=float)
+    pos = np.asarray(c.pos, dtype=float)
+    return _Witness(-float(c.penetration_depth), [pos + half, pos - half], unsigned.o1, unsigned.o2)
 
 
 def _sphere_penetration(o1: Any, o2: Any, g1: Any, g2: Any) -> _Witness:

@@ -237,7 +237,7 @@ class _SceneReader:
         allowed = self.allowed_collisions(t, key, model, robot)
         radius = None if "radius" not in t else self.number(t["radius"], f"{key}.radius", "size")
         self.check_scene_sizes(robot, scale, radius, key)
-        self.check_strokes(robot, limits, key, model)
+        self.check_strokes(robot, limits, key, model, scale)
         return SceneRobot(
             name=name,
             model=model,
@@ -407,19 +407,27 @@ class _SceneReader:
             if wrong is not None:
                 raise self.fail(f"{key}.radius", f"radius x scale: {wrong}")
 
-    def check_strokes(self, robot: Robot, limits: dict, key: str, model: str) -> None:
-        """Every prismatic joint needs a stroke [min > 0, max]: its link's collision tubes are derived from it."""
+    def check_strokes(self, robot: Robot, limits: dict, key: str, model: str, scale: float) -> None:
+        """Every prismatic joint needs a stroke [min > 0, max]: its link's collision tubes are derived from it.
+
+        The tubes' lengths are the stroke's minimum and its travel (max - min), scaled to the scene.
+        """
         for ln in robot.mechanism.links:
             if getattr(getattr(ln, "joint", None), "kind", None) is not JointKind.P:
                 continue
             label = f"{ln.name}.z"
             lim = ln.joint.limits
             lo, hi = limits.get(label, ((lim.lower or [None])[0], (lim.upper or [None])[0]))
+            where = "the scene" if label in limits else f"robot {model!r}"
             if lo is None or hi is None or not 0 < lo < hi:
-                where = "the scene" if label in limits else f"robot {model!r}"
                 raise self.fail(f'{key}.limits."{label}"', f"prismatic joint {label} needs a stroke [min, max] "
                                 f"with 0 < min < max for its telescoping collision tubes; {where} gives "
                                 f"[{lo}, {hi}]")
+            for what, length in (("minimum", lo), ("travel", hi - lo)):
+                wrong = out_of_bounds(length * scale, "scene size")
+                if wrong is not None:
+                    raise self.fail(f'{key}.limits."{label}"', f"the stroke's {what} x scale (a collision tube's "
+                                    f"length; {where} gives [{lo}, {hi}]): {wrong}")
 
     def check_bases_apart(self, robots: list[SceneRobot]) -> None:
         """Two bases closer than their base plates' radii overlap: refuse the scene."""
