@@ -70,6 +70,7 @@ class SceneChecker:
         for r in scene.robots:  # the robots that do not move stay at their rest configuration
             self.pose_robot(r.name, self.checkers[r.name].x_ref if r in self.moving else rest_configuration(r))
         self._setup_precheck(shapes, obstacles)
+        self.static_contacts = self._static_contacts()
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
         self.n_checks = 0
@@ -146,6 +147,19 @@ class SceneChecker:
         self._box_rad = np.linalg.norm(self._box_h, axis=1) if len(boxes) else np.zeros(0)
         self._balls = np.zeros((max(len(self.moving), 1), 4))
 
+    def _static_contacts(self) -> list[tuple[str, str]]:
+        """Touching pairs that no motion changes: a moving robot's base plate and an obstacle or a resting robot.
+
+        The pre-check encloses only moving links, so it never looks at these pairs; FCL sees
+        them at every state. Found once here, they make every state invalid, as FCL would.
+        """
+        moving_links = {ls.shape.name for r in self.moving for ls in self.geometry[r.name].shapes
+                        if ls.link != r.robot.mechanism.base}
+        if not self.moving:
+            return []
+        pairs = self.world.contacts(groups=self._moving_names, max_pairs=100_000)
+        return [p for p in pairs if p[0] not in moving_links and p[1] not in moving_links]
+
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
         """The flat coordinate vector cut into one operational vector per moving robot."""
@@ -174,6 +188,8 @@ class SceneChecker:
 
     def collides(self) -> bool:
         """Collision verdict for the poses in the buffer: compiled broad phase, FCL narrow phase on close pairs."""
+        if self.static_contacts:
+            return True
         if self.precheck:
             capsule_segments(self._P, self._half, self._A, self._B)
             n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
