@@ -43,7 +43,8 @@ class Bound:
 
     def describe(self) -> str:
         """The range for people: ``(0, 1e+06]``, ``an integer in [1, 1000]``."""
-        text = f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
+        fmt = "d" if self.integer else "g"
+        text = f"{'(' if self.low_open else '['}{self.low:{fmt}}, {self.high:{fmt}}]"
         return f"an integer in {text}" if self.integer else text
 
 

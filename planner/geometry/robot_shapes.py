@@ -240,5 +240,8 @@ def obstacle_shape(o: Obstacle) -> CollisionShape:
         return sphere(o.name, o.size[0], "obstacles")
     try:
         return mesh_shape(o.name, load_mesh(o.file, o.scale), "obstacles")
-    except CollisionGeometryError as e:  # say which obstacle of the scene the mesh file is
-        raise CollisionGeometryError(f"mesh obstacle {o.name!r}: {e.detail}", file=e.file or str(o.file)) from None
+    except CollisionGeometryError as e:  # say which obstacle of which scene the mesh file is
+        if o.source is None:
+            raise CollisionGeometryError(f"mesh obstacle {o.name!r}: {e.detail}", file=e.file or str(o.file)) from None
+        raise CollisionGeometryError(f"mesh file {str(o.file)!r} of obstacle {o.name!r}: {e.detail}", file=o.source,
+                                     key=f"{o.key}.file") from None

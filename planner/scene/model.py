@@ -80,6 +80,10 @@ class Obstacle:
     """Mesh scale factor."""
     color: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
     """RGBA."""
+    source: str | None = None
+    """The scene file it was read from (None: built in code), for errors about its mesh."""
+    key: str | None = None
+    """Its key path in that file ("obstacles[2]")."""
 
 
 @dataclass(frozen=True)

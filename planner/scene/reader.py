@@ -391,10 +391,10 @@ class _SceneReader:
             if not found:
                 raise self.fail(f"{key}.file", f"mesh file {str(path)!r} not found")
             scale = self.number(t.get("scale", 1.0), f"{key}.scale", "scale")
-            return Obstacle(name, shape, (), pose, path, scale, color)
+            return Obstacle(name, shape, (), pose, path, scale, color, source=str(self.path), key=key)
         n = {"box": 3, "cylinder": 2, "capsule": 2, "sphere": 1}[shape]
         size = self.numbers(t.get("size"), f"{key}.size", n, "size")
-        return Obstacle(name, shape, tuple(size), pose, None, 1.0, color)
+        return Obstacle(name, shape, tuple(size), pose, None, 1.0, color, source=str(self.path), key=key)
 
     def check_scene_sizes(self, robot: Robot, scale: float, radius: float | None, key: str) -> None:
         """The robot's size and its link radius, once scaled to the scene, within the bounds of scene lengths."""
