@@ -261,11 +261,12 @@ class _SceneReader:
             raise self.fail(f"{key}.model", f"expected a library robot name or a robot file, got {model!r}")
         candidate = (self.path.parent / model) if model.endswith(".toml") else Path(model)
         try:
-            robot = _load_robot(resolve_robot(candidate if model.endswith(".toml") else model))
+            path = resolve_robot(candidate if model.endswith(".toml") else model)
+            robot = _load_robot(path)
             robot.analysis  # noqa: B018 - assemble now, so a broken robot is reported here
         except KinematicsError as e:
             raise self.fail(f"{key}.model", str(e)) from None
-        except (OSError, ValueError) as e:  # a name no file system accepts (too long, a NUL byte)
+        except OSError as e:  # a name no file system accepts (a component too long), an unreadable file
             raise self.fail(f"{key}.model", f"cannot open robot {model!r:.80}: {e}") from None
         return model, robot
 
