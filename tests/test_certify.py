@@ -48,7 +48,8 @@ def test_planned_trajectory_is_valid_from_any_directory(pair, tmp_path, monkeypa
     monkeypatch.chdir(tmp_path)
     code, text = _validate(copy_, capsys=capsys)
     assert code == 0, text
-    assert "VALID (291 states at 10x; every task from its start to its goal within 1e-06" in text
+    n_states = 10 * (len(data["robots"][0]["steps"]) - 1) + 1
+    assert f"VALID ({n_states} states at 10x; every task from its start to its goal within 1e-06" in text
 
 
 REASONS = {
