@@ -98,10 +98,11 @@ def test_a_pair_of_robots_keeps_the_larger_clearance(tmp_path):
 
 
 def test_the_revalidation_refuses_a_path_closer_than_the_clearance(tmp_path):
-    """The same two states, re-validated independently, pass with no clearance and fail with 6 cm, naming the pair."""
+    """A path from the start to the goal (1 cm up, 4.5 cm from the block at its end), re-validated independently,
+    passes with no clearance and fails with 6 cm, naming the pair."""
     free = _scene(tmp_path)
     checker = SceneChecker(free)
-    dense = np.array([STATE, STATE + np.array([0, 0, 0.5, 0, 0, 0.5])])
+    dense = np.array([STATE, STATE + np.array([0, 0, 1.0, 0, 0, 1.0])])
     entries = robot_entries(joint_steps(checker, dense))
     assert revalidate(free, entries, factor=2).ok
     strict = _scene(tmp_path, a="clearance = 0.06")

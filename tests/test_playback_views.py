@@ -89,7 +89,7 @@ def test_a_scene_view_table_fixes_the_camera(tmp_path):
 @pytest.mark.parametrize(("table", "match"), [
     ("elevation = 90", r"view\.elevation: expected an elevation strictly between -90 and 90 deg, got 90"),
     ("position = [1, 2, 3]\nazimuth = 10", r"view\.position: give either position, or azimuth"),
-    ("distance = 0", r"view\.distance: expected a distance > 0"),
+    ("distance = 0", r"view\.distance: expected a number in \(0, 1e\+06\] \(size\), got 0"),
     ("zoom = 2", r"view\.zoom: unknown key 'zoom'; accepted here: azimuth, distance, elevation, position, target"),
 ])
 def test_a_bad_view_table_is_refused_with_its_place(tmp_path, table, match):

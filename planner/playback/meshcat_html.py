@@ -15,6 +15,7 @@ import umsgpack
 from numpy.typing import ArrayLike
 
 from ..exceptions import PlannerError
+from ..files import output_mode
 from .meshcat_commands import RecordingWindow, prepare_scene, send_scene, viewer_js, visualizer
 from .overlay import OVERLAY_JS, ViewSpec
 from .visuals import Keyframes, VisualShape
@@ -161,7 +162,7 @@ def write_html(path: str | os.PathLike[str], html: str) -> Path:
     except OSError as e:
         raise OutputError(f"cannot write {target}: folder {str(directory)!r} cannot be created "
                           f"({e.strerror or e}); give a file in a folder you can write") from None
-    mode = target.stat().st_mode & 0o777 if target.exists() else 0o644
+    mode = output_mode(target)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:

@@ -86,6 +86,7 @@ class SceneChecker:
         for r in scene.robots:  # the robots that do not move stay at their rest configuration
             self.pose_robot(r.name, self.checkers[r.name].x_ref if r in self.moving else rest_configuration(r))
         self._setup_precheck(shapes, obstacles)
+        self.static_contacts = self._static_contacts()
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
         self.offsets_of = {r.name: (int(self.offsets[i]), int(self.offsets[i + 1])) for i, r in enumerate(self.moving)}
@@ -191,6 +192,19 @@ class SceneChecker:
                     return pair, d, need
         return None
 
+    def _static_contacts(self) -> list[tuple[str, str]]:
+        """Touching pairs that no motion changes: a moving robot's base plate and an obstacle or a resting robot.
+
+        The pre-check encloses only moving links, so it never looks at these pairs; FCL sees
+        them at every state. Found once here, they make every state invalid, as FCL would.
+        """
+        moving_links = {ls.shape.name for r in self.moving for ls in self.geometry[r.name].shapes
+                        if ls.link != r.robot.mechanism.base}
+        if not self.moving:
+            return []
+        pairs = self.world.contacts(groups=self._moving_names, max_pairs=100_000)
+        return [p for p in pairs if p[0] not in moving_links and p[1] not in moving_links]
+
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
         """The flat coordinate vector cut into one operational vector per moving robot."""
@@ -223,6 +237,9 @@ class SceneChecker:
         "Collision" includes coming closer than the clearance. The pair found is left in
         ``_hit`` (narrow-phase indices; None when the whole-world fallback answered).
         """
+        if self.static_contacts:
+            self._hit = None
+            return True
         if self.precheck:
             capsule_segments(self._P, self._half, self._A, self._B)
             n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
