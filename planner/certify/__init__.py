@@ -1,14 +1,19 @@
-"""The certify room: independent re-validation, the reported outcome of planning, trajectory documents.
+"""The certify room: independent re-validation, the outcome of planning, trajectory documents and their time law.
 
 It shares no code path with :mod:`planner.validity`, the fast checker it audits.
 """
 
-from .audit import RESIDUAL_TOL, ValidationReport, revalidate
-from .document import FORMAT, VERSION, TrajectoryFileError, read_trajectory, write_json_atomic
+from .audit import RESIDUAL_TOL, SIGMA_TOL, ValidationReport, revalidate
+from .claim import TASK_TOLERANCE, Problem
+from .document import scene_candidates, write_json_atomic
 from .outcome import PlanOutcome, certified_outcome, plan_prioritized, plan_scene, write_trajectory
+from .reader import FORMAT, VERSION, TrajectoryFileError, read_trajectory
+from .simulated import NO_SCENE, is_simulated, motion_document
+from .timeline import TimelineError, frame_times, interpolate_steps, step_fractions
 
 __all__ = [
-    "FORMAT", "RESIDUAL_TOL", "VERSION", "PlanOutcome", "TrajectoryFileError", "ValidationReport",
-    "certified_outcome", "plan_prioritized", "plan_scene", "read_trajectory", "revalidate", "write_json_atomic",
-    "write_trajectory",
+    "FORMAT", "NO_SCENE", "RESIDUAL_TOL", "SIGMA_TOL", "TASK_TOLERANCE", "VERSION", "PlanOutcome", "Problem",
+    "TimelineError", "TrajectoryFileError", "ValidationReport", "certified_outcome", "frame_times",
+    "interpolate_steps", "is_simulated", "motion_document", "plan_prioritized", "plan_scene", "read_trajectory",
+    "revalidate", "scene_candidates", "step_fractions", "write_json_atomic", "write_trajectory",
 ]

@@ -22,7 +22,12 @@ runs, in one compiled call:
 4. each active group's own checked pairs whose boxes come within the margin;
 
 and every pair collected goes, in that order, to the exact narrow phase, stopping at the
-first contact. A pair with a mesh is tested on the mesh's bounding box instead and, when
+first contact. With safety distances (each shape's ``required`` clearance; a pair keeps
+the larger of its two), boxes are compared with the largest clearance added and each gap
+is the narrow phase's distance less the pair's clearance: "touching" is "closer than the
+clearance", and the clearance returned is what is left beyond it. The pair of the
+smallest gap is left in the world's hit segment (:meth:`CompiledWorld.hit`).
+A pair with a mesh is tested on the mesh's bounding box instead and, when
 that comes within the margin, handed back for fcl. The cost grows with each robot's shapes
 and the obstacles near it, and with the pairs of robots that are actually close: linearly
 in the number of robots for robots spread over a scene.
@@ -73,9 +78,10 @@ _LEAF = 2  # static shapes per leaf of the hierarchy
 
 # Header of I: counts, then the offsets of the segments of F and of I.
 _N, _G, _NS, _NN, _NQ, _NM, _NMESH, _NOWN, _NCAND = range(9)
-_F_SEGMENTS = ("P", "Z", "O", "B", "NB", "GB", "S", "SG")
+_F_SEGMENTS = ("P", "Z", "O", "B", "NB", "GB", "S", "SG", "REQ", "RM")
 _I_SEGMENTS = ("K", "GROUP", "OWNER", "MSTART", "MEMBERS", "SSTART", "SELF", "STATIC", "LEFT", "RIGHT",
-               "FIRST", "COUNT", "ACTIVE", "STACK", "MESH", "MESHN", "GOWNER", "OWNED", "CAND")
+               "FIRST", "COUNT", "ACTIVE", "STACK", "MESH", "MESHN", "GOWNER", "OWNED", "CAND",
+               "HIT")
 _F0 = 10
 _I0 = _F0 + len(_F_SEGMENTS)
 _HEADER = _I0 + len(_I_SEGMENTS)
@@ -116,9 +122,10 @@ def _views(F, I):
     FIRST, COUNT, ACTIVE, STACK = _i(I, i[10], (nn,)), _i(I, i[11], (nn,)), _i(I, i[12], (g,)), _i(I, i[13], (_STACK,))
     MESH_OUT, MESHN, GOWNER, OWNED = _i(I, i[14], (nmesh, 2)), _i(I, i[15], (1,)), _i(I, i[16], (g,)), \
         _i(I, i[17], (nown,))
-    CAND = _i(I, i[18], (ncand, 2))
+    CAND, HIT = _i(I, i[18], (ncand, 2)), _i(I, i[19], (2,))
+    REQ, RM = _f(F, f[8], (n,)), _f(F, f[9], (1,))
     return (P, Z, O, B, NB, GB, S, K, GROUP, OWNER, MSTART, MEMBERS, SSTART, SELF, STATIC, LEFT, RIGHT, FIRST,
-            COUNT, ACTIVE, STACK, MESH_OUT, MESHN, SG, GOWNER, OWNED, CAND)
+            COUNT, ACTIVE, STACK, MESH_OUT, MESHN, SG, GOWNER, OWNED, CAND, REQ, RM, HIT)
 
 
 @numba.njit(cache=True)
@@ -193,15 +200,19 @@ def _static_gap(K, Z, O, P, i, j):
 
 
 @numba.njit(cache=True, inline="always")
-def _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN):
+def _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN, REQ):
     """Gap of one pair for a query with ``bound``: the narrow phase, or a mesh's box handed back when close.
 
-    Returns the lower bound of the distance (<= 0: contact); a mesh pair counts as
-    ``bound`` + 1 here and is recorded in MESH_OUT when its box comes within ``bound``.
+    Returns the lower bound of the distance left beyond the pair's clearance (the larger
+    of its two shapes' ``REQ``; <= 0: contact or closer than the clearance); a mesh pair
+    counts as ``bound`` + 1 here and is recorded in MESH_OUT when its box comes within
+    ``bound`` plus the clearance.
     """
     ki, kj = K[i], K[j]
+    need = max(REQ[i], REQ[j])
+    bound = bound + need
     if ki != MESH and kj != MESH:
-        return pair_gap(K, Z, O, P, i, j, bound, rel, S)
+        return pair_gap(K, Z, O, P, i, j, bound, rel, S) - need
     radii = 0.0
     if ki == SPHERE or ki == CAPSULE:
         radii += Z[i, 0]
@@ -213,7 +224,7 @@ def _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN):
         if m < MESH_OUT.shape[0]:
             MESH_OUT[m, 0], MESH_OUT[m, 1] = i, j
         MESHN[0] = m + 1
-    return bound + 1.0
+    return bound - need + 1.0
 
 
 @numba.njit(cache=True, inline="always")
@@ -302,8 +313,9 @@ def world_query(F, I, bound, rel, first_contact):
     """
     v = _views(F, I)
     P, Z, O, B, GB, S, K, MSTART, MEMBERS, ACTIVE = v[0], v[1], v[2], v[3], v[5], v[6], v[7], v[10], v[11], v[19]
-    MESH_OUT, MESHN, SG, CAND = v[21], v[22], v[23], v[26]
+    MESH_OUT, MESHN, SG, CAND, REQ, RM, HIT = v[21], v[22], v[23], v[26], v[27], v[28], v[29]
     MESHN[0] = 0
+    HIT[0], HIT[1] = -1, -1
     _group_boxes(K, Z, O, P, B, GB, MSTART, MEMBERS)
     best = bound + 1.0
     for g in range(ACTIVE.shape[0]):  # static shapes of a group against other owners' (measured once)
@@ -311,8 +323,12 @@ def world_query(F, I, bound, rel, first_contact):
             best = min(best, SG[g])
     if _done(best, bound, first_contact):
         return best
-    for q in range(_collect(v, bound, CAND)):
-        best = min(best, _pair(K, Z, O, P, S, CAND[q, 0], CAND[q, 1], bound, rel, MESH_OUT, MESHN))
+    for q in range(_collect(v, bound + RM[0], CAND)):  # boxes within the largest clearance too
+        i, j = CAND[q, 0], CAND[q, 1]
+        gap = _pair(K, Z, O, P, S, i, j, bound, rel, MESH_OUT, MESHN, REQ)
+        if gap < best:
+            best = gap
+            HIT[0], HIT[1] = i, j
         if _done(best, bound, first_contact):
             return best
     return best
@@ -368,13 +384,16 @@ class CompiledWorld:
         self_pairs: Per group, the checked pairs (i, j) of its own: among its shapes, and
             its shapes against static shapes of the same owner.
         max_mesh_pairs: Room for mesh pairs handed back per query (more are counted).
+        required: Per shape, its safety distance [m] (default 0): a pair is held to the
+            larger of its two shapes', and every gap is the distance left beyond it.
 
     Static shapes are those with group -1; pose them in :attr:`P` then call
     :meth:`freeze_static` before the first query.
     """
 
     def __init__(self, shapes: Sequence[CollisionShape], group: Sequence[int], owner: Sequence[int],
-                 self_pairs: Sequence[Sequence[tuple[int, int]]], max_mesh_pairs: int = 64) -> None:
+                 self_pairs: Sequence[Sequence[tuple[int, int]]], max_mesh_pairs: int = 64,
+                 required: Sequence[float] | None = None) -> None:
         n = len(shapes)
         self.names = tuple(s.name for s in shapes)
         self.group = np.asarray(group, dtype=np.int64).reshape(n)
@@ -390,9 +409,9 @@ class CompiledWorld:
         counts = (n, self.n_groups, len(static), max(2 * len(static) - 1, 0), sum(len(p) for p in pairs),
                   n_moving, max_mesh_pairs, int(self.owner.max(initial=-1)) + 1, n_cand)
         g = self.n_groups
-        f_sizes = (16 * n, 3 * n, 3 * n, 6 * n, 6 * counts[_NN], 6 * g, 12, g)
+        f_sizes = (16 * n, 3 * n, 3 * n, 6 * n, 6 * counts[_NN], 6 * g, 12, g, n, 1)
         i_sizes = (n, n, n, g + 1, counts[_NM], g + 1, 2 * counts[_NQ], counts[_NS], counts[_NN], counts[_NN],
-                   counts[_NN], counts[_NN], g, _STACK, 2 * max_mesh_pairs, 1, g, counts[_NOWN], 2 * n_cand)
+                   counts[_NN], counts[_NN], g, _STACK, 2 * max_mesh_pairs, 1, g, counts[_NOWN], 2 * n_cand, 2)
         self.F = np.zeros(sum(f_sizes))
         self.I = np.zeros(_HEADER + sum(i_sizes), dtype=np.int64)
         self.I[:len(counts)] = counts
@@ -405,6 +424,11 @@ class CompiledWorld:
         self.P[:] = np.eye(4)
         self._fv("Z", (n, 3))[:] = sizes
         self._fv("O", (n, 3))[:] = offsets
+        self.required = np.zeros(n) if required is None else np.asarray(required, dtype=float).reshape(n)
+        """Per shape, its safety distance [m]."""
+        self._fv("REQ", (n,))[:] = self.required
+        self._fv("RM", (1,))[0] = float(self.required.max(initial=0.0))
+        self._hit = self._iv("HIT", (2,))
         self._iv("K", (n,))[:] = kinds
         self._iv("GROUP", (n,))[:] = self.group
         self._iv("OWNER", (n,))[:] = self.owner
@@ -460,12 +484,22 @@ class CompiledWorld:
             for i, j in itertools.product(own, others):
                 if MESH in (kinds[i], kinds[j]):
                     self.static_mesh_pairs.append((g, i, j))
-                else:  # the gap, not the depth: contact is all that counts
-                    gaps[g] = min(gaps[g], _static_gap(kinds, sizes, offsets, self.P, i, j))
+                else:  # the gap, not the depth: contact (or the clearance) is all that counts
+                    gaps[g] = min(gaps[g], _static_gap(kinds, sizes, offsets, self.P, i, j) - self.need(i, j))
         self.frozen = True
 
+    def need(self, i: int, j: int) -> float:
+        """The safety distance of rows i and j [m]: the larger of theirs."""
+        return float(max(self.required[i], self.required[j]))
+
+    def hit(self) -> tuple[int, int] | None:
+        """The pair (rows) of the smallest gap the last query found; None: none within its bound, or a static gap."""
+        i, j = int(self._hit[0]), int(self._hit[1])
+        return None if i < 0 else (i, j)
+
     def lower_static_gap(self, group: int, distance: float) -> None:
-        """Lower group ``group``'s static gap to ``distance`` [m] (fcl's measure of a static mesh pair)."""
+        """Lower group ``group``'s static gap to ``distance`` [m] (fcl's measure of a static mesh pair, less its
+        clearance)."""
         gaps = self._fv("SG", (self.n_groups,))
         gaps[group] = min(gaps[group], distance)
 
@@ -498,6 +532,10 @@ class CompiledWorld:
             raise ValueError(f"{self.names[i]!r} - {self.names[j]!r}: mesh pairs are measured by fcl")
         return float(pair_distance(kinds, self._fv("Z", (n, 3)), self._fv("O", (n, 3)), self.P, i, j, math.inf,
                                    True, EXACT))
+
+    def kind(self, i: int) -> int:
+        """The kind code of row i (:mod:`planner.geometry.narrowphase`)."""
+        return int(self.I[self._i["K"] + i])
 
     def mesh_count(self) -> int:
         """How many mesh pairs the last query handed back."""

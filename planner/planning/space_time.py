@@ -13,7 +13,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scene import SceneRobot
-from ..validity import RAKE, REFINE, JointSolution, SceneChecker, bisect_walk, certify_step, rake_order, sweep_bound
+from ..validity import (
+    RAKE,
+    REFINE,
+    JointSolution,
+    Rejections,
+    SceneChecker,
+    bisect_walk,
+    certify_step,
+    rake_order,
+    sweep_bound,
+)
 from .tasks import SPEED
 
 V_MAX = 2.0 * SPEED
@@ -96,6 +106,12 @@ class SpaceTimeChecker:
         self._posed_at: dict[str, float] = {}
         self.n_checks = 0
         self.n_motion_checks = 0
+        self.rejections = Rejections()
+        """What the search of this robot refused, by reason (its robot checker counts here from now on)."""
+        self.rc.rejections = self.rejections
+        # the largest clearance robot k's pairs may be held to (conservative for the motion bound)
+        self.need = max([checker.clearance_of[robot.name]]
+                        + [c for n, c in checker.clearance_of.items() if n != robot.name])
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, y: np.ndarray) -> tuple[np.ndarray, float]:
@@ -121,7 +137,7 @@ class SpaceTimeChecker:
             self._posed_at[p.name] = t
 
     def collides(self, t: float, poses: np.ndarray) -> bool:
-        """Whether robot k, posed at ``poses``, touches anything with the earlier robots at time t."""
+        """Whether robot k, posed at ``poses``, touches anything (or comes within a clearance) at time t."""
         self.pose_earlier(t)
         self.checker.place(self.name, poses)
         return self.checker.collides(self.groups)
@@ -130,11 +146,20 @@ class SpaceTimeChecker:
         """Lower bound of robot k's clearance to everything (0: contact), with the earlier robots at time t.
 
         Capped at the checker's ``clearance_cap``: farther shapes cannot matter to a motion step.
-        ``known`` as for :meth:`pose_earlier`.
+        With safety distances: what is left beyond each pair's clearance. ``known`` as for
+        :meth:`pose_earlier`.
         """
         self.pose_earlier(t, known)
         self.checker.place(self.name, poses)
         return self.checker.clearance_bound(self.groups)
+
+    def count_collision(self, x: np.ndarray) -> None:
+        """Count a state refused by :meth:`collides` (the buffer posed as it left it), with the pair."""
+        c = self.checker
+        hit = c.collision.hit()
+        if c.static_violation is not None or c.static_contacts:
+            hit = c._static_pair()
+        c.count_collision(x, hit, self.groups, self.rejections)
 
     def contacts(self, t: float, x: np.ndarray) -> list[str]:
         """Every reason why robot k is invalid at (x, t), for people."""
@@ -145,6 +170,11 @@ class SpaceTimeChecker:
         self.pose_earlier(t)
         self.checker.place(self.name, self.checker.shape_poses(self.name, s.x))
         reasons += [f"collision: {a} touches {b}" for a, b in self.checker.collision.contacts(self.groups, 10)]
+        violation = self.checker.clearance_violation(self.name) if self.need > 0.0 and not reasons else None
+        if violation is not None:
+            (a, b), d, need = violation
+            unit = self.checker.scene.length_unit
+            reasons.append(f"clearance: {a} - {b} {d:.4g} {unit} apart, closer than the clearance {need:g} {unit}")
         return reasons
 
     # -- states -------------------------------------------------------------------------------
@@ -152,10 +182,13 @@ class SpaceTimeChecker:
         """Validity of the state y (OMPL's validity callback); exact bool."""
         self.n_checks += 1
         x, t = self.split(y)
-        q = self.rc.solve_fast(np.ascontiguousarray(x))
+        q = self.rc.solve_fast(np.ascontiguousarray(x))  # counts its refusals in self.rejections
         if q is None:
             return False
-        return not self.collides(t, self.checker.shape_poses(self.name, q))
+        if self.collides(t, self.checker.shape_poses(self.name, q)):
+            self.count_collision(x)
+            return False
+        return True
 
     # -- motions ------------------------------------------------------------------------------
     def check_motion(self, y0: np.ndarray, y1: np.ndarray) -> bool:
@@ -165,38 +198,45 @@ class SpaceTimeChecker:
     def motion_problem(self, y0: np.ndarray, y1: np.ndarray, *, max_depth: int = 12) -> str | None:
         """None when the motion y0 -> y1 is valid, else what is wrong and where (fraction of the motion)."""
         self.n_motion_checks += 1
+        problem, reason = self._motion_problem(y0, y1, max_depth)
+        if problem is not None:
+            self.rejections.motion(reason)
+        return problem
+
+    def _motion_problem(self, y0: np.ndarray, y1: np.ndarray, max_depth: int) -> tuple[str | None, str]:
+        """(what is wrong with the motion y0 -> y1 or None, its MOTION_REASONS entry)."""
         x0, t0 = self.split(y0)
         x1, t1 = self.split(y1)
         if not t1 > t0:
-            return f"time does not increase ({t0:.6g} s -> {t1:.6g} s)"
+            return f"time does not increase ({t0:.6g} s -> {t1:.6g} s)", "time"
         dist = float(np.linalg.norm((x1 - x0) / self.scales))
         if dist > V_MAX * (t1 - t0) * (1 + 1e-9):
-            return f"too fast: {dist / (t1 - t0):.4g} > {V_MAX:g} (scaled units per second)"
+            return f"too fast: {dist / (t1 - t0):.4g} > {V_MAX:g} (scaled units per second)", "speed"
         start = self.rc.solve(x0)
         if start.problem or not start.converged:
-            return f"at 0: {start.problem}"
+            return f"at 0: {start.problem}", "state"
         step = self.checker.operational_step()
         overlap = max(0.0, min(t1, self.moving_until) - t0)
         n = max(1, math.ceil(dist / step), math.ceil(overlap * self.earlier_speed / step))
         problem = self._rake(x0, x1, t0, t1, n, start)
-        if problem is not None:
+        if problem[0] is not None:
             return problem
         walk = _SpaceTimeWalk(self, x0, x1, t0, t1, start, still=dist == 0.0, max_depth=max_depth)
         if walk.d <= 0.0:
-            return "at 0: collision"
+            return "at 0: collision", "clearance" if self.need > 0.0 else "collision"
         problem = bisect_walk(n, walk.step)
         if problem is not None:
-            return problem
+            return problem, walk.reason
         if not walk.still:
             fresh = self.rc.solve(x1)
             if not fresh.converged or not self.rc.same_branch(fresh.x, walk.prev_x):
-                return "the solution continued along the motion differs from a fresh solve at its end"
-        return None
-
+                return "the solution continued along the motion differs from a fresh solve at its end", "branch_jump"
+        return None, ""
 
     def _rake(self, x0: np.ndarray, x1: np.ndarray, t0: float, t1: float, n: int,
-              start: JointSolution) -> str | None:
-        """Why a state k/n of the motion (coarse to fine, as the scene checker rakes) certainly fails, or None.
+              start: JointSolution) -> tuple[str | None, str]:
+        """Why a state k/n of the motion (coarse to fine, as the scene checker rakes) certainly fails, or None,
+        with its MOTION_REASONS entry.
 
         Solved afresh from the start's solution; a state of the working mode that collides
         or breaks a limit or margin is one the walk would refuse too.
@@ -207,11 +247,13 @@ class SpaceTimeChecker:
             q, certain = self.rc.solve_verdict(x, start.x)
             if q is None:
                 if certain:
-                    return f"at {f:.4f} of the motion (t = {t:.4g} s): {self.rc.solve(x, start.x).problem}"
+                    return f"at {f:.4f} of the motion (t = {t:.4g} s): {self.rc.solve(x, start.x).problem}", "state"
                 continue
             if self.collides(t, self.checker.shape_poses(self.name, q)):
-                return f"at {f:.4f} of the motion (t = {t:.4g} s): collision"
-        return None
+                hit = self.checker.collision.hit()
+                touching = hit is None or self.need == 0.0 or self.checker.collision.touching(hit)
+                return f"at {f:.4f} of the motion (t = {t:.4g} s): collision", "collision" if touching else "clearance"
+        return None, ""
 
 
 class _SpaceTimeWalk:
@@ -225,6 +267,7 @@ class _SpaceTimeWalk:
         self.prev_k = st.checker.shape_poses(st.name, start.x)
         self.prev_e = st.earlier_poses(t0, only_moving=True)
         self.d = st.clearance(t0, self.prev_k)
+        self.reason = "state"
 
     def step(self, f: float, depth: int) -> str | None:
         """Check the state at fraction ``f`` of the motion against the last accepted one."""
@@ -236,8 +279,10 @@ class _SpaceTimeWalk:
             x = np.ascontiguousarray(self.x0 + f * (self.x1 - self.x0))
             q, signs = st.rc.solve_step(x, self.prev_x)
             if q is None:  # ask the full solver what is wrong, for the message
+                self.reason = "state"
                 return f"at {f:.4f} of the motion (t = {t:.4g} s): {st.rc.solve(x, self.prev_x).problem}"
             if any(a and b and a != b for a, b in zip(self.prev_signs, signs, strict=True)):
+                self.reason = "singularity_crossed"
                 return f"at {f:.4f} of the motion: det A or det B changes sign: a singularity is crossed"
             poses_k = st.checker.shape_poses(st.name, q)
         poses_e = {p.name: st.checker.shape_poses(p.name, p.q_at(t)) for p in st.earlier if p.name in self.prev_e}
@@ -248,12 +293,20 @@ class _SpaceTimeWalk:
         d = st.clearance(t, poses_k, poses_e)
         if d <= 0.0:
             pair = st.checker.collision.contacts(st.groups, max_pairs=1)
-            what = f"collision {pair[0][0]} - {pair[0][1]}" if pair else "collision"
+            self.reason = "collision" if pair or st.need == 0.0 else "clearance"
+            if not pair:
+                near = st.checker.world.clearance(st.groups).pair
+                pair = [near] if near else []
+            if pair:
+                st.rejections.pair(*pair[0], motion=True)
+            what = f"{'collision' if self.reason == 'collision' else 'closer than the clearance:'} " \
+                   f"{pair[0][0]} - {pair[0][1]}" if pair else "collision"
             return f"at {f:.4f} of the motion (t = {t:.4g} s): {what}"
         verdict = certify_step(own + others, self.d, d, depth, self.max_depth)
         if verdict is REFINE:
             return REFINE
         if verdict is not None:
+            self.reason = "not_certified"
             return f"at {f:.4f} of the motion (t = {t:.4g} s): {verdict}"
         self.prev_x, self.prev_signs, self.prev_k, self.d = q, signs, poses_k, d
         self.prev_e = {name: P for name, P in poses_e.items() if t < st.ends[name]}

@@ -38,10 +38,11 @@ import numpy as np
 
 from kinematics import attached_poses
 
-from ..geometry import RobotGeometry, derive_geometry
+from ..geometry import Clearance, RobotGeometry, derive_geometry
 from ..scene import Scene, rest_configuration
 from .collision import SceneCollision
 from .motion import RAKE, REFINE, bisect_walk, certify_step, rake_order, sweep_bound
+from .rejections import Rejections
 from .robot_checker import JointSolution, RobotChecker
 
 
@@ -51,7 +52,18 @@ class SceneChecker:
     Collisions (:class:`planner.validity.collision.SceneCollision`): by default every
     primitive pair is decided in one compiled call (broad phase and exact narrow phase),
     fcl only for meshes; ``collision="fcl"`` selects the previous path (an enclosure
-    pre-check, fcl's narrow phase on the pairs it cannot clear), the benchmarks' baseline.
+    pre-check, fcl's narrow phase on the pairs it cannot clear), the benchmarks' baseline;
+    ``precheck=False`` asks fcl alone, on the whole world (the reference of the tests).
+
+    Clearance: a robot with a ``clearance`` (safety distance) c is valid only where its
+    shapes stay at least c away from everything they are checked against; a pair of two
+    robots keeps the larger of their clearances. With every clearance 0 (the default)
+    "too close" is "touching". Static pairs (base plates, robots at rest, obstacles) too
+    close or touching make every state invalid (:attr:`static_violation`,
+    :attr:`static_contacts`).
+
+    Rejections: every state :meth:`is_valid` refuses and every motion :meth:`motion_problem`
+    refuses is counted by reason in :attr:`rejections` (:mod:`planner.validity.rejections`).
 
     Args:
         scene: The scene.
@@ -59,7 +71,7 @@ class SceneChecker:
         sweep_step: Largest displacement of a link between checked states of a motion
             [scene unit] (default: half the smallest link radius).
         backend: "compiled" or "numpy": the kinematic checks' implementation.
-        precheck: fcl path only: the enclosure pre-check before fcl.
+        precheck: False: fcl alone on the whole world (implies ``collision="fcl"``).
         collision: "compiled" (default) or "fcl".
     """
 
@@ -71,8 +83,16 @@ class SceneChecker:
         self.moving = [r for r in scene.robots if (r.name in moving if moving is not None else r.task is not None)]
         self._moving_names = [r.name for r in self.moving]
         self.checkers = {r.name: RobotChecker(r, backend) for r in scene.robots}
+        self.rejections = Rejections()
+        """What this checker refused, by reason (shared with its robot checkers)."""
+        for rc in self.checkers.values():
+            rc.rejections = self.rejections
+        self.clearance_of = {r.name: r.clearance for r in scene.robots}
+        """Robot name -> its safety distance [scene unit]."""
+        self.max_clearance = max(self.clearance_of.values(), default=0.0)
         self.geometry: dict[str, RobotGeometry] = {r.name: derive_geometry(r) for r in scene.robots}
-        self.collision = SceneCollision(scene, self.geometry, self.moving, collision, precheck)
+        self.collision = SceneCollision(scene, self.geometry, self.moving, "fcl" if not precheck else collision,
+                                        precheck, self.clearance_of)
         self.world = self.collision.world
         radii = [min(sh.shape.size[0] for sh in g.shapes if sh.shape.kind.name in ("CYLINDER", "CAPSULE", "SPHERE"))
                  for g in self.geometry.values()]
@@ -82,9 +102,17 @@ class SceneChecker:
         for r in scene.robots:  # the robots that do not move stay at their rest configuration
             self.pose_robot(r.name, self.checkers[r.name].x_ref if r in self.moving else rest_configuration(r))
         self.collision.freeze()
+        self.static_violation = self.collision.static_violation
+        """A pair of shapes that never move (base plates, robots at rest, obstacles) nearer than its
+        clearance, (pair, distance, clearance), or None: when set, no state is valid."""
+        self.static_contacts = self.collision.static_contacts
+        """Touching pairs that no motion changes (a moving robot's base plate and an obstacle or a resting
+        robot): when any, no state is valid, as fcl sees it."""
+        self.rejections.names = self.collision.row_names
         self._row_views = {name: self.collision.P[rows] for name, rows in self._rows.items()}
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
+        self.offsets_of = {r.name: (int(self.offsets[i]), int(self.offsets[i + 1])) for i, r in enumerate(self.moving)}
         self._parts = [(r.name, self.checkers[r.name], slice(int(self.offsets[i]), int(self.offsets[i + 1])))
                        for i, r in enumerate(self.moving)]  # the hot loop's lookups, done once
         self.n_checks = 0
@@ -144,15 +172,22 @@ class SceneChecker:
         self.world.set_group_poses(name, rows)
         return rows
 
-    def collides(self, groups: list[str] | None = None, margin: float = 0.0) -> bool:
-        """Whether the poses in the buffer touch (pairs of moving robots ``groups``, default all; within ``margin``)."""
-        return self.collision.touches(groups, margin)
+    def collides(self, groups: list[str] | None = None) -> bool:
+        """Whether the poses in the buffer touch or come closer than a clearance (pairs of moving robots
+        ``groups``, default all); static refusals included."""
+        if self.static_violation is not None or self.static_contacts:
+            return True
+        return self.collision.touches(groups)
 
     def clearance_bound(self, groups: list[str] | None = None) -> float:
         """Lower bound of the moving shapes' clearance for the poses in the buffer, capped at ``clearance_cap``.
 
-        Pairs farther apart than the cap count as the cap; 0 means contact.
+        Pairs farther apart than the cap count as the cap; 0 means contact. With safety
+        distances, what is bounded is the distance left beyond each pair's clearance (0: at
+        or within it).
         """
+        if self.static_violation is not None or self.static_contacts:
+            return 0.0
         return self.collision.clearance(self.clearance_cap, groups)
 
     def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
@@ -162,15 +197,64 @@ class SceneChecker:
 
     # -- states -------------------------------------------------------------------------------
     def is_valid(self, x: np.ndarray) -> bool:
-        """Validity of one state (the OMPL state validity callback); exact bool."""
+        """Validity of one state, the flat operational vector of the moving robots [scene unit, rad]; exact bool.
+
+        The OMPL state validity callback. A refused state is counted in :attr:`rejections`.
+        """
         self.n_checks += 1
         x = np.asarray(x, dtype=float)
+        if self.static_violation is not None or self.static_contacts:
+            self.count_collision(x, self._static_pair())
+            return False
         for name, rc, part in self._parts:
             q = rc.solve_fast(np.ascontiguousarray(x[part]))
             if q is None:
                 return False
             self._pose_rows(name, q)
-        return not self.collision.touches()
+        if self.collision.touches():
+            self.count_collision(x, self.collision.hit())
+            return False
+        return True
+
+    def _static_pair(self) -> tuple[int, int] | None:
+        """The rows of the static pair that refuses every state."""
+        pair = self.static_violation[0] if self.static_violation is not None else self.static_contacts[0]
+        names = self.collision.row_names
+        return names.index(pair[0]), names.index(pair[1])
+
+    def count_collision(self, x: np.ndarray, hit: tuple[int, int] | None, groups: list[str] | None = None,
+                        rejections: Rejections | None = None) -> None:
+        """Count a state refused by the collision check under the moving robot of the pair ``hit`` (rows), and
+        the pair; "clearance" when the pair does not touch. ``x``: the flat state, or the robot's part when
+        ``groups`` names one robot; ``rejections``: where to count (default :attr:`rejections`)."""
+        rejections = self.rejections if rejections is None else rejections
+        names = self.collision.row_names
+        if hit is None:  # the whole-world fallback: ask fcl which pair (rare)
+            pairs = self.collision.contacts(groups, max_pairs=1)
+            hit = (names.index(pairs[0][0]), names.index(pairs[0][1])) if pairs else None
+        reason = "collision"
+        if hit is not None and self.max_clearance > 0.0 and not self.collision.touching(hit):
+            reason = "clearance"
+        mover = self.collision.mover
+        robot = (hit is not None and (mover[hit[0]] or mover[hit[1]])) or (groups or self._moving_names)[0]
+        key = (robot, reason)
+        states = rejections.states
+        states[key] += 1
+        if states[key] == 1:
+            a, b = self.offsets_of[robot] if groups is None else (0, len(x))
+            rejections.examples[key] = np.array(x[a:b], dtype=float)
+        if hit is not None:
+            if rejections is self.rejections:
+                rejections.index_pairs[hit] += 1
+            else:
+                rejections.pair(names[hit[0]], names[hit[1]])
+
+    def is_valid_batch(self, X: np.ndarray) -> np.ndarray:
+        """Validity of each state, rows of ``X`` (n, n_op): the batched :meth:`is_valid`, (n,) bool."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.offsets[-1]:
+            raise ValueError(f"X must have shape (n, {self.offsets[-1]}) (one flat state per row), got {X.shape}")
+        return np.array([self.is_valid(x) for x in X], dtype=bool)
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
         """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
@@ -188,21 +272,48 @@ class SceneChecker:
             if s.converged and s.category == "working_mode" and not any(c == "working_mode" for _, c in kin):
                 kin.insert(0, (s.problem, s.category))
             reasons = [m for m, _ in kin] + [f"collision: {a} touches {b}" for a, b in mine]
+            categories = {c for _, c in kin} | ({"collision"} if mine else set())
             clearance = self.world.clearance(groups=[r.name])
+            need = self.required_clearance(clearance.pair)
+            near = clearance if clearance.pair and clearance.distance < need else None
+            fixed = self.static_violation
+            if near is None and fixed is not None and not mine:  # a pair that never moves, of any robot
+                near, need_near = Clearance(fixed[1], fixed[0], None), fixed[2]
+            else:
+                need_near = need
+            if solved and not mine and near is not None:
+                a, b = near.pair
+                unit = self.scene.length_unit
+                reasons.append(f"clearance: {a} - {b} {near.distance:.4g} {unit} apart, closer than the "
+                               f"clearance {need_near:g} {unit}")
+                categories.add("clearance")
             out.append({
-                "name": r.name, "valid": not reasons, "reasons": reasons,
-                "categories": sorted({c for _, c in kin} | ({"collision"} if mine else set())),
-                "converged": s.converged, "residual": s.residual, "sigma": s.sigma,
+                "name": r.name, "valid": not reasons, "reasons": reasons, "categories": sorted(categories),
+                "converged": s.converged, "residual": s.residual, "sigma": s.sigma, "thresholds": dict(r.thresholds),
                 "clearance": clearance.distance, "closest_pair": list(clearance.pair or ()),
+                "required_clearance": need,
             })
         return out
 
-    def is_valid_batch(self, X: np.ndarray) -> np.ndarray:
-        """Validity of each state, rows of ``X`` (n, n_op): the batched :meth:`is_valid`, (n,) bool."""
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or X.shape[1] != self.offsets[-1]:
-            raise ValueError(f"X must have shape (n, {self.offsets[-1]}) (one flat state per row), got {X.shape}")
-        return np.array([self.is_valid(x) for x in X], dtype=bool)
+    def clearance_violation(self, name: str) -> tuple[tuple[str, str], float, float] | None:
+        """For the poses held by the collision world: a pair of robot ``name`` closer than its clearance.
+
+        Returns (pair, distance, clearance) or None. Pairs of ``name`` with a robot of
+        larger clearance are held to that robot's (the larger of the two).
+        """
+        for group, need in self.clearance_of.items():
+            if need <= 0.0 or (group != name and need <= self.clearance_of[name]):
+                continue
+            near = self.world.clearance(groups=[group])
+            if near.pair is not None and near.distance < need:
+                return near.pair, near.distance, need
+        return None
+
+    def required_clearance(self, pair: tuple[str, str] | None) -> float:
+        """The safety distance of a pair of shapes: the larger of their robots' (obstacles have none)."""
+        if not pair:
+            return 0.0
+        return max(self.clearance_of.get(nm.split("/", 1)[0], 0.0) if "/" in nm else 0.0 for nm in pair)
 
     # -- motions ------------------------------------------------------------------------------
     def motion_valid(self, x0: np.ndarray, x1: np.ndarray) -> bool:
@@ -228,6 +339,7 @@ class SceneChecker:
         start = self.solve_all(a)
         for s in start:
             if s.problem or not s.converged:
+                self.rejections.motion("state")
                 return f"at 0: {s.problem}"
         n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
         problem = self._rake(a, b, n, start)
@@ -235,18 +347,21 @@ class SceneChecker:
             return problem
         walk = _SegmentWalk(self, a, b, start, max_depth)
         if walk.d <= 0.0:
-            return "at 0: collision"
+            self.rejections.motion("clearance" if self.max_clearance > 0.0 else "collision")
+            return "at 0: collision" if self.max_clearance == 0.0 else "at 0: closer than the clearance"
         problem = bisect_walk(walk.steps(n), walk.step)
         if problem is not None:
+            self.rejections.motion(walk.reason)
             return problem
         fresh = self.solve_all(b)
         for nm, s, q in zip(self._moving_names, fresh, walk.x, strict=True):
             if not s.converged or not self.checkers[nm].same_branch(s.x, q):
+                self.rejections.motion("branch_jump")
                 return f"{nm}: the solution continued along the segment differs from a fresh solve at its end"
         return None
 
     def _rake(self, a: np.ndarray, b: np.ndarray, n: int, start: list[JointSolution]) -> str | None:
-        """Why a state k/n (0 < k < n, coarse to fine, at most RAKE of them) certainly fails, or None."""
+        """Why a state k/n (0 < k < n, coarse to fine, at most RAKE of them) certainly fails, or None (counted)."""
         guesses = [s.x for s in start]
         for k in rake_order(n, RAKE):
             self.n_motion_states += 1
@@ -258,13 +373,33 @@ class SceneChecker:
                 q, certain = rc.solve_verdict(part, guesses[i])
                 if q is None:
                     if certain:
+                        self.rejections.motion("state")
                         return f"at {t:.4f} of the segment: {r.name}: {rc.solve(part, guesses[i]).problem}"
                     break  # not solved in the working mode from this guess: the walk will tell
                 self._pose_rows(r.name, q)
             else:
                 if self.collides():
-                    return f"at {t:.4f} of the segment: collision"
+                    reason, what = self.blocked()
+                    self.rejections.motion(reason)
+                    return f"at {t:.4f} of the segment: {what}"
         return None
+
+    def blocked(self) -> tuple[str, str]:
+        """What touches (or comes within the clearance) at the buffer's poses, counted by pair: (the
+        :data:`~planner.validity.rejections.MOTION_REASONS` entry, the words for the message)."""
+        names = self._moving_names
+        pairs = self.collision.contacts(groups=names, max_pairs=1)  # fcl, posed from the buffer
+        reason = "collision"
+        if not pairs:
+            near = self.world.clearance(groups=names)
+            if near.pair is None:
+                return reason, "collision"
+            pairs = [near.pair]
+            if near.distance > 0.0:
+                reason = "clearance"
+        self.rejections.pair(*pairs[0], motion=True)
+        return reason, f"{'collision' if reason == 'collision' else 'closer than the clearance:'} " \
+                       f"{pairs[0][0]} - {pairs[0][1]}"
 
     def operational_step(self) -> float:
         """Initial spacing of checked states in the (scaled) operational space; bisection refines it."""
@@ -297,6 +432,8 @@ class _SegmentWalk:
         self.signs = [s.det_signs for s in start]
         self.poses = [checker._pose_rows(n, x).copy() for n, x in zip(self.names, self.x, strict=True)]
         self.d = checker.clearance_bound()
+        self.reason = "state"
+        """Why the walk stopped (a :data:`~planner.validity.rejections.MOTION_REASONS` entry)."""
 
     def steps(self, n: int) -> int:
         """How many even steps to start from: ``n``, or more when the first step would move a link by more
@@ -324,8 +461,10 @@ class _SegmentWalk:
             part = np.ascontiguousarray(x[c.offsets[i]:c.offsets[i + 1]])
             q, sg = rc.solve_step(part, self.x[i])
             if q is None:  # ask the full solver what is wrong, for the message
+                self.reason = "state"
                 return f"at {t:.4f} of the segment: {name}: {rc.solve(part, self.x[i]).problem}"
             if any(p and s and p != s for p, s in zip(self.signs[i], sg, strict=True)):
+                self.reason = "singularity_crossed"
                 return f"at {t:.4f} of the segment: {name}: det A or det B changes sign: a singularity is crossed"
             xs.append(q)
             signs.append(sg)
@@ -338,13 +477,13 @@ class _SegmentWalk:
             return REFINE
         d = c.clearance_bound()
         if d <= 0.0:
-            pair = c.collision.contacts(groups=names, max_pairs=1)
-            return f"at {t:.4f} of the segment: collision {pair[0][0]} - {pair[0][1]}" if pair else \
-                f"at {t:.4f} of the segment: collision"
+            self.reason, what = c.blocked()
+            return f"at {t:.4f} of the segment: {what}"
         verdict = certify_step(sweep, self.d, d, depth, self.max_depth)
         if verdict is REFINE:
             return REFINE
         if verdict is not None:
+            self.reason = "not_certified"
             return f"at {t:.4f} of the segment: {verdict}"
         for kept, P in zip(self.poses, poses, strict=True):
             kept[:] = P
