@@ -147,3 +147,34 @@ def test_solve_verdict_tells_certain_failures_from_undecided_ones():
     below = np.array([5.0, 30.0, -30.0])  # the platform under the base: the legs' solution leaves the working mode
     assert rc.solve(below, start.x).category == "working_mode"
     assert rc.solve_verdict(below, start.x) == (None, False)
+
+
+@pytest.mark.parametrize("name", ["tripod-cell.toml", "delta-pair.toml"])
+def test_with_a_clearance_the_compiled_answers_are_fcl_distances_less_the_clearance(tmp_path, name):
+    """With a 2 cm clearance on every robot, on 200 seeded solved states near the tasks: the compiled verdict is
+    "fcl's smallest distance < 2 cm" and the compiled clearance bound is that distance less 2 cm (capped, to
+    1e-5 m)."""
+    text = (SCENES / name).read_text().replace('length_unit = "m"\n', 'length_unit = "m"\nclearance = 0.02\n', 1)
+    text = text.replace('file = "meshes/', f'file = "{SCENES}/meshes/')
+    (tmp_path / name).write_text(text)
+    checker = SceneChecker(load_scene(tmp_path / name))
+    assert checker.max_clearance == 0.02 and checker.static_violation is None
+    a = np.concatenate([task_vector(r, "start") for r in checker.moving])
+    b = np.concatenate([task_vector(r, "goal") for r in checker.moving])
+    rng = np.random.default_rng(5)
+    seen = {"touching": 0, "too close": 0, "clear": 0}
+    for _ in range(200):
+        x = a + (b - a) * rng.uniform() + rng.normal(size=a.size) * 0.05 * (np.abs(b - a) + 1e-2)
+        sols = checker.solve_all(x)
+        if not all(s.converged for s in sols):
+            continue
+        _pose(checker, [s.x for s in sols])
+        checker.collision.sync_fcl()
+        d = checker.world.clearance(groups=[r.name for r in checker.moving]).distance
+        if abs(d - 0.02) < 1e-6:  # on the threshold, to fcl's own accuracy
+            continue
+        assert checker.collides() == (d < 0.02), d
+        expected = min(max(d - 0.02, 0.0), checker.clearance_cap)
+        assert checker.clearance_bound() == pytest.approx(expected, abs=1e-5), d
+        seen["touching" if d <= 0.0 else "too close" if d < 0.02 else "clear"] += 1
+    assert min(seen.values()) >= 5, seen
