@@ -6,7 +6,7 @@ joints, constraints; robot files and the library) -> ``model`` (X, F(X), E_k) ->
 ``analysis`` (assembly, mobility, elimination, singularity measures) -> ``kernels``
 (generated, compiled and cached numerics) -> ``motion`` (solvers, velocities, simulated
 motion) -> ``robot`` (the facade). This module is the public API: everything in
-``__all__``; the numeric layer (numba) is imported on first use.
+``__all__``; sympy and numba are imported on first use.
 """
 
 from __future__ import annotations
@@ -33,12 +33,16 @@ from .description.topology import (
     JointLimits,
     Mechanism,
     MobileLink,
+    ParameterSlot,
     Placement,
     SerialLink,
+    Topology,
     VariableKind,
 )
 from .exceptions import AssemblyError, KinematicsError, RobotDefinitionError, UnknownRobotError
-from .model.symbolic import Equation, SymbolicModel, Variable
+from .model.bound import BoundModel
+from .model.table import ModelTable
+from .model.variables import Equation, Row, Variable
 from .robot import Robot
 from .rotations import euler_xyz_to_matrix, homogeneous, matrix_to_euler_xyz
 
@@ -55,12 +59,14 @@ __all__ = [
     "Kernels", "Motion", "MotionStop", "Solution", "Velocities", "WorkingMode",
     "check_configuration", "forward_kinematics", "forward_velocity", "inverse_kinematics",
     "inverse_velocity", "load_kernels", "motion_to_dict", "passive_velocity", "simulate_motion",
-    "working_mode",
+    "working_mode", "BoundModel", "ModelTable", "ParameterSlot", "Row", "Topology", "ParametricModel",
 ]
 
-# The numeric layer (compiled kernels, solvers, velocities, motion) imports numba; it is
-# loaded on first use so that ``import kinematics`` stays as light as the symbolic core.
+# The symbolic layer (sympy) and the numeric layer (compiled kernels, solvers, velocities,
+# motion: numba) are loaded on first use, so that ``import kinematics`` stays light and a
+# robot whose code is cached never imports sympy.
 _LAZY = {
+    "SymbolicModel": "model.symbolic", "ParametricModel": "model.parametric",
     "Kernels": "kernels.runtime", "load_kernels": "kernels.runtime",
     "Chain": "kernels.chain", "attached_poses": "kernels.chain",
     "Solution": "motion.solvers", "WorkingMode": "motion.solvers",

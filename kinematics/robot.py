@@ -1,37 +1,88 @@
-"""A robot: its mechanism, symbolic model and analysis, in one object."""
+"""A robot: its mechanism, model, analysis and compiled kernels, in one object."""
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from .analysis.mobility import ModelAnalysis, analyze
 from .analysis.singularity import SingularityReport, singularity_report
-from .description.library import load_mechanism
+from .description.library import resolve_robot
+from .description.robot_file import parse_robot, read_robot_text
 from .description.topology import Mechanism
-from .model.symbolic import SymbolicModel
+from .exceptions import KinematicsError
+from .kernels.cache import topology_cache
+from .model.bound import BoundModel
 
 
 class Robot:
-    """A mechanism with its symbolic model; the analysis is computed on first use.
+    """A mechanism with its model; the analysis and the kernels are computed on first use.
+
+    The model's code is shared by every robot of the same topology (derived, generated and
+    compiled once, cached on disk); what is per robot is its geometry, bound at run time.
 
     Example::
 
         robot = Robot.load("3sps-paper")
         robot.analysis.mobility          # 9
         robot.singularity_report(robot.analysis.x).describe()
+        wider = robot.with_parameters(side=60.0)   # a ready robot in milliseconds
+
+    Args:
+        mechanism: the mechanism.
+        text: the robot file's text, when it was read from one (needed by :meth:`with_parameters`).
+        parameters: the values that overrode the file's ``[parameters]``.
     """
 
-    def __init__(self, mechanism: Mechanism) -> None:
+    def __init__(self, mechanism: Mechanism, *, text: str | None = None,
+                 parameters: Mapping[str, float] | None = None) -> None:
         self.mechanism = mechanism
-        self.model = SymbolicModel(mechanism)
+        self._text = text
+        self.parameters: dict[str, float] = dict(mechanism.parameters)
+        """The robot's named parameters, with their values."""
+        self._overrides = dict(parameters or {})
+        self._cache, twin = topology_cache(mechanism)
+        self.model = BoundModel(mechanism, self._cache.table, twin)
 
     @classmethod
-    def load(cls, name_or_path: str | Path) -> Robot:
-        """A library robot by name, or a robot file by path."""
-        return cls(load_mechanism(name_or_path))
+    def load(cls, name_or_path: str | Path, parameters: Mapping[str, float] | None = None) -> Robot:
+        """A library robot by name, or a robot file by path.
+
+        With ``parameters`` (values replacing the file's ``[parameters]``, by name; an
+        unknown name is an error listing the known ones) the robot is returned ready:
+        assembled, analysed and its kernels bound (:meth:`ready`).
+        """
+        path = resolve_robot(name_or_path)
+        text = read_robot_text(path)
+        robot = cls(parse_robot(text, source=str(path), parameters=parameters), text=text, parameters=parameters)
+        return robot.ready() if parameters is not None else robot
+
+    def with_parameters(self, **values: float) -> Robot:
+        """The same robot file with these named parameters changed, ready (:meth:`ready`).
+
+        Only the geometry changes: the model, generated code and compiled kernels are the
+        topology's, shared, so this costs milliseconds. Mobility, ranks and the working
+        mode are recomputed for the new geometry. Raises
+        :class:`~kinematics.exceptions.RobotDefinitionError` for an unknown name and
+        :class:`~kinematics.exceptions.AssemblyError` when the new geometry does not
+        assemble; this robot is left as it was.
+        """
+        if self._text is None:
+            raise KinematicsError(
+                f"robot {self.name!r} was not read from a robot file, so it has no named parameters to "
+                f"change; build the new mechanism and use Robot(mechanism): it shares the compiled kernels")
+        overrides = {**self._overrides, **values}
+        mechanism = parse_robot(self._text, source=self.mechanism.source or "<string>", parameters=overrides)
+        return Robot(mechanism, text=self._text, parameters=overrides).ready()
+
+    def ready(self) -> Robot:
+        """Assemble and analyse now, and bind the kernels; returns the robot."""
+        self.analysis  # noqa: B018 - computed now, so that a geometry that cannot assemble fails here
+        self.kernels  # noqa: B018
+        return self
 
     @property
     def name(self) -> str:
@@ -40,7 +91,7 @@ class Robot:
 
     @functools.cached_property
     def analysis(self) -> ModelAnalysis:
-        """Mobility and checks at the assembled reference configuration."""
+        """Mobility and checks at the assembled reference configuration (of this geometry)."""
         return analyze(self.model)
 
     def singularity_report(
@@ -59,10 +110,10 @@ class Robot:
 
     @functools.cached_property
     def kernels(self):
-        """Compiled numeric kernels (:mod:`kinematics.kernels`), from the disk cache when possible."""
+        """Compiled numeric kernels (:mod:`kinematics.kernels`) bound to this geometry."""
         from .kernels.runtime import load_kernels
 
-        return load_kernels(self.model, lambda: self.analysis)
+        return load_kernels(self.model, self.analysis, state=self._cache)
 
     def inverse_kinematics(self, x_op, guess=None, **options):
         """Joint values placing the platform at ``x_op`` (:func:`kinematics.motion.solvers.inverse_kinematics`)."""

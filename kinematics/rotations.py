@@ -8,13 +8,18 @@ R(rx, ry, rz) = Rx(rx) @ Ry(ry) @ Rz(rz).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
+
+if TYPE_CHECKING:
+    import sympy as sp
 
 
 def sym_rot(axis: str, angle: sp.Expr) -> sp.Matrix:
     """Symbolic 3x3 rotation about a principal axis ('x', 'y' or 'z')."""
+    import sympy as sp  # the symbolic twins only: importing the numeric ones stays light
+
     c, s = sp.cos(angle), sp.sin(angle)
     if axis == "x":
         return sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
@@ -27,6 +32,8 @@ def sym_rot(axis: str, angle: sp.Expr) -> sp.Matrix:
 
 def sym_homogeneous(R: sp.Matrix, t: sp.Matrix | None = None) -> sp.Matrix:
     """Symbolic 4x4 homogeneous transform from a rotation and a translation."""
+    import sympy as sp
+
     T = sp.eye(4)
     T[:3, :3] = R
     if t is not None:

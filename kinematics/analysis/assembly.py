@@ -93,7 +93,7 @@ def assemble(model, x0: np.ndarray | None = None, *, tol: float = 1e-12, max_ite
     if not res.converged:
         r = model.f_numeric(res.x)
         worst = ", ".join(
-            f"F[{i}] ({model.equations[i].constraint}, {model.equations[i].component}) = {r[i]:.3g}"
+            f"F[{i}] ({model.rows[i].constraint}, {model.rows[i].component}) = {r[i]:.3g}"
             for i in res.worst_equations
         )
         where = f"{model.mechanism.source}: reference: " if model.mechanism.source else ""

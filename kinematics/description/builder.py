@@ -45,6 +45,15 @@ def _finite(value: object, key: str, what: str) -> float:
     return float(value)
 
 
+def _placement(offset, rotation, key: str) -> Placement:
+    """A placement of the parts given (not None), checked; the others held by the topology."""
+    return Placement(
+        (0.0, 0.0, 0.0) if offset is None else _vector3(offset, f"{key}.offset", "offset"),
+        (0.0, 0.0, 0.0) if rotation is None else _vector3(rotation, f"{key}.rotation", "rotation"),
+        given=tuple(k for k, v in (("translation", offset), ("rotation", rotation)) if v is not None),
+    )
+
+
 class MechanismBuilder:
     """Describe a mechanism link by link, then :meth:`build` it.
 
@@ -103,8 +112,8 @@ class MechanismBuilder:
         *,
         father: str,
         joint: str | JointKind,
-        offset: Sequence[float] = (0.0, 0.0, 0.0),
-        rotation: Sequence[float] = (0.0, 0.0, 0.0),
+        offset: Sequence[float] | None = None,
+        rotation: Sequence[float] | None = None,
         active: bool | Iterable[str] = False,
         lower: Sequence[float | None] | None = None,
         upper: Sequence[float | None] | None = None,
@@ -118,8 +127,11 @@ class MechanismBuilder:
             name: unique link name.
             father: the base, or a link declared before or after this one.
             joint: "R", "P", "U" or "S".
-            offset: joint frame origin in the father's frame [length unit].
-            rotation: Euler X-Y-Z angles of the joint frame in the father's frame [rad].
+            offset: joint frame origin in the father's frame [length unit]; None (not given):
+                held at the father's origin by the topology.
+            rotation: Euler X-Y-Z angles of the joint frame in the father's frame [rad]; None
+                (not given): held at the father's orientation by the topology. A given part is
+                geometry: it can change without regenerating compiled code.
             active: True to actuate every component, or the actuated components.
             lower, upper: bounds per component (None: unbounded) [length unit, rad].
             cone: U/S joints, maximal tilt of the outgoing z axis [rad].
@@ -136,10 +148,7 @@ class MechanismBuilder:
             name=self._new_name(name, f"{key}.name"),
             father=father,
             joint=Joint(kind=kind, active=act, limits=limits),
-            placement=Placement(
-                _vector3(offset, f"{key}.offset", "offset"),
-                _vector3(rotation, f"{key}.rotation", "rotation"),
-            ),
+            placement=_placement(offset, rotation, key),
             geometry=LinkGeometry(radius=radius, mesh=mesh),
         )
         self._links.append(link)
@@ -200,27 +209,33 @@ class MechanismBuilder:
         self,
         first: str,
         second: str,
-        a: Sequence[float] = (0.0, 0.0, 0.0),
-        b: Sequence[float] = (0.0, 0.0, 0.0),
+        a: Sequence[float] | None = None,
+        b: Sequence[float] | None = None,
         *,
         name: str = "",
     ) -> MechanismBuilder:
-        """Point ``a`` of ``first`` coincides with point ``b`` of ``second`` (eq. 1)."""
+        """Point ``a`` of ``first`` coincides with point ``b`` of ``second`` (eq. 1).
+
+        A point left out (None) is the link's origin, held by the topology.
+        """
         return self._constraint(ConstraintKind.POINT, first, second, a, b, Placement(), name)
 
     def parallel(
         self,
         first: str,
         second: str,
-        a: Sequence[float] = (0.0, 0.0, 1.0),
-        b: Sequence[float] = (0.0, 0.0, 1.0),
+        a: Sequence[float] | None = None,
+        b: Sequence[float] | None = None,
         *,
         name: str = "",
     ) -> MechanismBuilder:
-        """Vector ``a`` of ``first`` equals vector ``b`` of ``second`` in the base frame (eq. 4)."""
+        """Vector ``a`` of ``first`` equals vector ``b`` of ``second`` in the base frame (eq. 4).
+
+        A vector left out (None) is the link's z axis, held by the topology.
+        """
         key = f"constraints[{len(self._constraints)}]"
         for vec, k in ((a, "a"), (b, "b")):
-            if math.hypot(*_vector3(vec, f"{key}.{k}", "vector")) < 1e-12:
+            if vec is not None and math.hypot(*_vector3(vec, f"{key}.{k}", "vector")) < 1e-12:
                 raise RobotDefinitionError(f"vector must be non-zero, got {list(vec)}", key=f"{key}.{k}")
         return self._constraint(ConstraintKind.PARALLEL, first, second, a, b, Placement(), name)
 
@@ -228,20 +243,17 @@ class MechanismBuilder:
         self,
         first: str,
         second: str,
-        offset: Sequence[float] = (0.0, 0.0, 0.0),
-        rotation: Sequence[float] = (0.0, 0.0, 0.0),
+        offset: Sequence[float] | None = None,
+        rotation: Sequence[float] | None = None,
         *,
         name: str = "",
     ) -> MechanismBuilder:
-        """``second`` is welded to ``first`` at the constant placement ``T_c`` (eq. 6-7)."""
-        key = f"constraints[{len(self._constraints)}]"
-        placement = Placement(
-            _vector3(offset, f"{key}.offset", "offset"),
-            _vector3(rotation, f"{key}.rotation", "rotation"),
-        )
-        return self._constraint(
-            ConstraintKind.LINK, first, second, (0, 0, 0), (0, 0, 0), placement, name
-        )
+        """``second`` is welded to ``first`` at the constant placement ``T_c`` (eq. 6-7).
+
+        A part left out (None) is held by the topology: no offset, no rotation.
+        """
+        placement = _placement(offset, rotation, f"constraints[{len(self._constraints)}]")
+        return self._constraint(ConstraintKind.LINK, first, second, None, None, placement, name)
 
     def reference(self, values: Mapping[str, float]) -> MechanismBuilder:
         """Set approximate values of variables ("link.component" labels) [unit, rad]."""
@@ -334,15 +346,18 @@ class MechanismBuilder:
     # -- helpers -----------------------------------------------------------------------
     def _constraint(self, kind, first, second, a, b, placement, name) -> MechanismBuilder:
         key = f"constraints[{len(self._constraints)}]"
+        what = "point" if kind is ConstraintKind.POINT else "vector"
+        default = (0.0, 0.0, 1.0) if kind is ConstraintKind.PARALLEL else (0.0, 0.0, 0.0)
         self._constraints.append(
             Constraint(
                 kind=kind,
                 first=first,
                 second=second,
-                a=_vector3(a, f"{key}.a", "point" if kind is ConstraintKind.POINT else "vector"),
-                b=_vector3(b, f"{key}.b", "point" if kind is ConstraintKind.POINT else "vector"),
+                a=default if a is None else _vector3(a, f"{key}.a", what),
+                b=default if b is None else _vector3(b, f"{key}.b", what),
                 placement=placement,
                 name=name,
+                given=tuple(k for k, v in (("a", a), ("b", b)) if v is not None),
             )
         )
         return self

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 
@@ -39,6 +40,6 @@ def resolve_robot(name_or_path: str | Path) -> Path:
     return library_path(str(name_or_path))
 
 
-def load_mechanism(name_or_path: str | Path) -> Mechanism:
-    """Load a library robot by name, or a robot file by path."""
-    return load_robot_file(resolve_robot(name_or_path))
+def load_mechanism(name_or_path: str | Path, parameters: Mapping[str, float] | None = None) -> Mechanism:
+    """Load a library robot by name, or a robot file by path, ``parameters`` overriding its own."""
+    return load_robot_file(resolve_robot(name_or_path), parameters)

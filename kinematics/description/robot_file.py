@@ -31,26 +31,38 @@ _CONSTRAINT_KEYS = {"type", "between", "a", "b", "offset", "rotation", "name"}
 ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 
 
-def load_robot_file(path: str | Path) -> Mechanism:
-    """Read a robot file into a :class:`Mechanism`."""
+def read_robot_text(path: str | Path) -> str:
+    """The text of a robot file, or a :class:`RobotDefinitionError` naming the file."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise RobotDefinitionError("robot file not found", file=str(path)) from None
     except (OSError, UnicodeDecodeError) as e:
         raise RobotDefinitionError(f"cannot read robot file: {e}", file=str(path)) from None
-    return parse_robot(text, source=str(path))
 
 
-def parse_robot(text: str, *, source: str = "<string>") -> Mechanism:
-    """Parse the TOML text of a robot file (``source`` names it in errors)."""
+def load_robot_file(path: str | Path, parameters: Mapping[str, float] | None = None) -> Mechanism:
+    """Read a robot file into a :class:`Mechanism`, with ``parameters`` overriding its ``[parameters]``."""
+    return parse_robot(read_robot_text(path), source=str(path), parameters=parameters)
+
+
+def parse_robot(text: str, *, source: str = "<string>", parameters: Mapping[str, float] | None = None) -> Mechanism:
+    """Parse the TOML text of a robot file (``source`` names it in errors).
+
+    Args:
+        text: the file's text.
+        source: the file's name, for errors and reports.
+        parameters: values replacing those of the file's ``[parameters]`` table, by name;
+            every expression of the file that uses them follows. An unknown name is an
+            error listing the known ones.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise RobotDefinitionError(f"TOML syntax error: {e}", file=source) from None
     try:
-        return _Reader(data, source).mechanism()
+        return _Reader(data, source, dict(parameters or {})).mechanism()
     except RobotDefinitionError as e:
         if e.file is None:
             raise RobotDefinitionError(e.detail, file=source, key=e.key) from None
@@ -60,9 +72,10 @@ def parse_robot(text: str, *, source: str = "<string>") -> Mechanism:
 class _Reader:
     """Walks the parsed TOML, converting units and expressions."""
 
-    def __init__(self, data: dict[str, Any], source: str) -> None:
+    def __init__(self, data: dict[str, Any], source: str, overrides: dict[str, float]) -> None:
         self.data = data
         self.source = source
+        self.overrides = overrides
         self.params: dict[str, float] = {}
         self.angle = 1.0
 
@@ -96,6 +109,10 @@ class _Reader:
             raise self.fail(key, f"expected 3 numbers [x, y, z], got {got}: {value!r}")
         return [self.number(v, f"{key}[{i}]", scale) for i, v in enumerate(value)]
 
+    def optional_vector(self, table: Mapping[str, Any], k: str, key: str, scale: float = 1.0) -> list[float] | None:
+        """The vector ``table[k]``, or None when the file does not give it (the topology then holds it)."""
+        return None if k not in table else self.vector(table[k], f"{key}.{k}", scale)
+
     def bounds(self, value: Any, key: str, scale: float) -> list[float | None]:
         if not isinstance(value, list):
             raise self.fail(key, f"expected a list of bounds, got {value!r}")
@@ -119,11 +136,7 @@ class _Reader:
         if unit not in ANGLE_UNITS:
             raise self.fail("angle_unit", f"unknown angle unit {unit!r}; accepted: deg, rad")
         self.angle = ANGLE_UNITS[unit]
-        params = d.get("parameters", {})
-        if not isinstance(params, dict):
-            raise self.fail("parameters", f"expected a table of name = value, got {params!r}")
-        for name, value in params.items():
-            self.params[name] = self.number(value, f"parameters.{name}")
+        self.parameters(d.get("parameters", {}))
         char = d.get("characteristic_length")
         builder = MechanismBuilder(
             self.string(d, "name", ""),
@@ -154,6 +167,27 @@ class _Reader:
             values[label] = self.number(value, f'reference."{label}"', scale)
         builder.reference(values)
         return builder.build()
+
+    def parameters(self, params: Any) -> None:
+        """The named parameters, in order (an expression may use the earlier ones), overrides applied."""
+        if not isinstance(params, dict):
+            raise self.fail("parameters", f"expected a table of name = value, got {params!r}")
+        unknown = sorted(set(self.overrides) - set(params))
+        if unknown:
+            known = ", ".join(params) or "none"
+            raise RobotDefinitionError(
+                f"unknown parameter {unknown[0]!r} of robot {self.data.get('name', '?')!r}; known "
+                f"parameters: {known}", file=self.source, key="parameters")
+        for name, value in params.items():
+            if name in self.overrides:
+                given = self.overrides[name]
+                if isinstance(given, bool) or not isinstance(given, int | float) or not math.isfinite(given):
+                    raise RobotDefinitionError(
+                        f"parameter {name!r} must be a finite number, got {given!r}", file=self.source,
+                        key=f"parameters.{name}")
+                self.params[name] = float(given)
+            else:
+                self.params[name] = self.number(value, f"parameters.{name}")
 
     def link(self, builder: MechanismBuilder, t: Any, key: str) -> None:
         if not isinstance(t, dict):
@@ -200,8 +234,8 @@ class _Reader:
             name,
             father=self.string(t, "father", key),
             joint=joint,
-            offset=self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
-            rotation=self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle),
+            offset=self.optional_vector(t, "offset", key),
+            rotation=self.optional_vector(t, "rotation", key, self.angle),
             active=active,
             lower=lower,
             upper=upper,
@@ -226,14 +260,13 @@ class _Reader:
             raise self.fail(f"{key}.between", f"expected two link names [first, second], got {between!r}")
         name = self.string(t, "name", key, "")
         if kind == "point":
-            builder.point(*between, self.vector(t.get("a", [0, 0, 0]), f"{key}.a"),
-                          self.vector(t.get("b", [0, 0, 0]), f"{key}.b"), name=name)
+            builder.point(*between, self.optional_vector(t, "a", key), self.optional_vector(t, "b", key),
+                          name=name)
         elif kind == "parallel":
-            builder.parallel(*between, self.vector(t.get("a", [0, 0, 1]), f"{key}.a"),
-                             self.vector(t.get("b", [0, 0, 1]), f"{key}.b"), name=name)
-        elif kind == "link":
-            builder.coincide(*between, self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
-                             self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle),
+            builder.parallel(*between, self.optional_vector(t, "a", key), self.optional_vector(t, "b", key),
                              name=name)
+        elif kind == "link":
+            builder.coincide(*between, self.optional_vector(t, "offset", key),
+                             self.optional_vector(t, "rotation", key, self.angle), name=name)
         else:
             raise self.fail(f"{key}.type", f"unknown constraint type {kind!r}; accepted: point, parallel, link")

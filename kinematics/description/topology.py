@@ -1,4 +1,11 @@
-"""Topology and geometry of a mechanism: links, joints, constraints (paper §2)."""
+"""Topology and geometry of a mechanism: links, joints, constraints (paper §2).
+
+A :class:`Mechanism` holds both. Its :meth:`~Mechanism.topology` (the link tree by index,
+joint and constraint kinds, which parts of the geometry are given, the variable sets and
+the active/operational choices) is all the generated code depends on; its numbers
+(placements, constraint points and vectors, limits, reference, characteristic length)
+are the run-time :meth:`~Mechanism.geometry_vector` and the data bound per geometry.
+"""
 
 from __future__ import annotations
 
@@ -42,6 +49,21 @@ MOBILE_COMPONENTS: tuple[str, ...] = ("rx", "ry", "rz", "x", "y", "z")
 LENGTH_COMPONENTS = frozenset({"x", "y", "z"})
 """Components measured in the file's length unit (the others are angles)."""
 
+PLACEMENT_PARTS: tuple[str, ...] = ("translation", "rotation")
+"""The parts of a placement that can be geometry (run-time numbers) or held by the topology."""
+
+VECTOR_PARTS: tuple[str, ...] = ("a", "b")
+"""The vectors of a point or parallelism constraint that can be geometry or held by the topology."""
+
+SNAP_TOL = 1e-12
+"""Numbers closer than this to an integer are that integer (cos 90 deg is 0, not 6e-17)."""
+
+
+def snap(value: float) -> float:
+    """``value`` with the round-off near an integer removed (``SNAP_TOL``)."""
+    r = round(value)
+    return float(r) if abs(value - r) < SNAP_TOL else float(value)
+
 
 class ConstraintKind(enum.Enum):
     """Closure constraints between two links (paper §2.2)."""
@@ -71,6 +93,18 @@ class Placement:
     """Offset of the child frame in the parent frame [length unit]."""
     rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     """Euler X-Y-Z angles of the child frame in the parent frame [rad]."""
+    given: tuple[str, ...] = PLACEMENT_PARTS
+    """Parts given by the description (:data:`PLACEMENT_PARTS`): their numbers are geometry,
+    bound at run time. A part left out is held by the topology at zero translation or
+    identity rotation (a robot file that writes no ``rotation``)."""
+
+    def __post_init__(self) -> None:
+        unknown = set(self.given) - set(PLACEMENT_PARTS)
+        if unknown:
+            raise ValueError(f"unknown placement parts {sorted(unknown)}; accepted: {PLACEMENT_PARTS}")
+        for part in PLACEMENT_PARTS:
+            if part not in self.given and any(getattr(self, part)):
+                raise ValueError(f"placement {part} {getattr(self, part)} is not given: it must be zero")
 
     def matrix(self) -> np.ndarray:
         """Homogeneous matrix, shape (4, 4)."""
@@ -178,11 +212,87 @@ class Constraint:
     """Constant ``T_c`` of a LINK constraint."""
     name: str = ""
     """Label used in reports (default: "kind(first, second)")."""
+    given: tuple[str, ...] = VECTOR_PARTS
+    """Vectors given by the description (POINT, PARALLEL; :data:`VECTOR_PARTS`): their numbers
+    are geometry. A vector left out is held by the topology at its default: the link's
+    origin for a point, its z axis for a parallelism."""
+
+    def __post_init__(self) -> None:
+        unknown = set(self.given) - set(VECTOR_PARTS)
+        if unknown:
+            raise ValueError(f"unknown constraint parts {sorted(unknown)}; accepted: {VECTOR_PARTS}")
+        if self.kind is ConstraintKind.LINK:
+            return
+        for part in VECTOR_PARTS:
+            if part not in self.given and tuple(getattr(self, part)) != self.default_vector:
+                raise ValueError(f"constraint vector {part} {getattr(self, part)} is not given: it must be "
+                                 f"{self.default_vector}")
+
+    @property
+    def default_vector(self) -> tuple[float, float, float]:
+        """The value of a vector that is not given: the origin (POINT) or the z axis (PARALLEL)."""
+        return (0.0, 0.0, 1.0) if self.kind is ConstraintKind.PARALLEL else (0.0, 0.0, 0.0)
 
     @property
     def label(self) -> str:
         """Name used in reports."""
         return self.name or f"{self.kind.value}({self.first}, {self.second})"
+
+
+@dataclass(frozen=True)
+class ParameterSlot:
+    """Where one part of the geometry sits in the geometry vector p."""
+
+    owner: str
+    """"link" (a serial link's placement) or "constraint"."""
+    index: int
+    """Position of the link in ``Mechanism.links``, or of the constraint in ``Mechanism.constraints``."""
+    part: str
+    """"translation", "rotation" (9 entries of the matrix, row by row), "a" or "b"."""
+    start: int
+    """First entry in p."""
+
+    @property
+    def size(self) -> int:
+        """Entries in p: 9 for a rotation matrix, 3 otherwise."""
+        return 9 if self.part == "rotation" else 3
+
+
+@dataclass(frozen=True)
+class Topology:
+    """What generated code depends on: links, joints and constraints by index, never a name or a number.
+
+    Index 0 is the base, link ``i`` of ``Mechanism.links`` is index ``i + 1``; a renamed
+    copy of a mechanism, or one whose numbers differ, has the same topology.
+    """
+
+    links: tuple[tuple, ...]
+    """Per link: ("serial", father index, joint kind, active components, given placement
+    parts) or ("mobile", variables, operational variables)."""
+    constraints: tuple[tuple, ...]
+    """Per constraint: (kind, first link index, second link index, given parts); for a LINK
+    constraint the given parts are its placement's."""
+
+    def parameter_slots(self) -> tuple[ParameterSlot, ...]:
+        """The layout of the geometry vector p: serial placements, then constraint vectors and placements."""
+        owned = [("link", i, PLACEMENT_PARTS, link[4]) for i, link in enumerate(self.links)
+                 if link[0] == "serial"]
+        owned += [("constraint", j, PLACEMENT_PARTS if c[0] == ConstraintKind.LINK.value else VECTOR_PARTS, c[3])
+                  for j, c in enumerate(self.constraints)]
+        slots: list[ParameterSlot] = []
+        start = 0
+        for owner, index, parts, given in owned:
+            for part in parts:
+                if part in given:
+                    slots.append(ParameterSlot(owner, index, part, start))
+                    start += slots[-1].size
+        return tuple(slots)
+
+    @property
+    def n_parameters(self) -> int:
+        """Size of the geometry vector p."""
+        slots = self.parameter_slots()
+        return slots[-1].start + slots[-1].size if slots else 0
 
 
 @dataclass(frozen=True)
@@ -230,6 +340,48 @@ class Mechanism:
             comps = link.joint.kind.components if isinstance(link, SerialLink) else link.variables
             labels.extend(f"{link.name}.{c}" for c in comps)
         return tuple(labels)
+
+    def topology(self) -> Topology:
+        """The mechanism without its names and numbers (what compiled code depends on)."""
+        index = {self.base: 0} | {link.name: i + 1 for i, link in enumerate(self.links)}
+        links = []
+        for link in self.links:
+            if isinstance(link, SerialLink):
+                links.append(("serial", index[link.father], link.joint.kind.value,
+                              tuple(c for c in link.joint.kind.components if c in link.joint.active),
+                              tuple(p for p in PLACEMENT_PARTS if p in link.placement.given)))
+            else:
+                links.append(("mobile", link.variables, link.operational))
+        constraints = []
+        for c in self.constraints:
+            given = c.placement.given if c.kind is ConstraintKind.LINK else c.given
+            parts = PLACEMENT_PARTS if c.kind is ConstraintKind.LINK else VECTOR_PARTS
+            constraints.append((c.kind.value, index[c.first], index[c.second],
+                                tuple(p for p in parts if p in given)))
+        return Topology(tuple(links), tuple(constraints))
+
+    def geometry_vector(self) -> np.ndarray:
+        """The numbers of the geometry in the layout of :meth:`Topology.parameter_slots`, (n_p,).
+
+        Rotations enter as the 9 entries of their matrix (row by row), so that compiled code
+        needs no trigonometry of parameters; round-off near integers is removed (:func:`snap`).
+        """
+        topology = self.topology()
+        values: list[float] = []
+        for slot in topology.parameter_slots():
+            if slot.owner == "link":
+                placement = self.links[slot.index].placement  # type: ignore[union-attr]
+            else:
+                c = self.constraints[slot.index]
+                placement = c.placement
+                if slot.part in VECTOR_PARTS:
+                    values += [snap(v) for v in getattr(c, slot.part)]
+                    continue
+            if slot.part == "translation":
+                values += [snap(v) for v in placement.translation]
+            else:
+                values += [snap(float(v)) for v in euler_xyz_to_matrix(*placement.rotation).ravel()]
+        return np.array(values, dtype=float)
 
     def length_scale(self) -> float:
         """Characteristic length L [length unit] (stated or derived).

@@ -1,46 +1,60 @@
-"""Disk cache of the generated kernel modules: keys, trusted files, import.
+"""Disk cache of everything derived per topology, and the guard of every numba cache file.
 
-The generated file and its numba cache live in ``$PARAKIN_CACHE/kernels/<key>/`` (default
-``~/.cache/parakin/kernels/<key>/``) where ``key`` is the sha256 of the mechanism's
-content, the generator version, the sources that shape the generated code
-(:data:`MODEL_SOURCES`) and the numba and sympy versions. A ``meta.json`` next to it
-records the sha256 of the generated source; a file that is missing, unreadable, garbled
-or whose hash does not match is regenerated, never trusted.
+Per topology, ``$PARAKIN_CACHE/kernels/<key>/`` (default ``~/.cache/parakin``) holds
+``meta.json`` (the model table, the sha256 of every other file, a checksum of itself),
+``model.pkl`` (the parametric sympy model), the generated kernel module and its numeric
+twin, and numba's cache of the kernel module. ``key`` hashes the canonical topology
+(:meth:`~kinematics.description.topology.Mechanism.topology`: indices, never names or
+numbers), the generator version, the sources that shape the generated code
+(:data:`MODEL_SOURCES`) and the numba and sympy versions. A file that is missing,
+unreadable, garbled or whose hash does not match is rebuilt, never trusted.
+
+numba's own files (``*.nbi`` index, ``*.nbc`` machine code) of every cached entry point
+(the topology's ``fj``/``weld`` and the shared routines) are recorded with their sha256
+in a manifest next to them when written, and checked before numba may load them: a
+corrupted one (garbage, truncation, zero bytes) is deleted with one warning on stderr
+and the code compiled again. Entry points are compiled for one signature only (their
+callers pass contiguous float64 / int64 arrays), so no unrecorded file appears later.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
+import importlib.metadata
 import importlib.util
 import json
 import logging
 import os
 import pickle
-import shutil
 import sys
 import tempfile
-from collections.abc import Callable
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-import numba
-import sympy as sp
-
 from ..exceptions import KinematicsError
-from .generator import GENERATOR, GENERATOR_VERSION, generate_source
-from .structure import build_structure
+from ..model.table import ModelTable
+from .generator import GENERATOR, GENERATOR_VERSION
 
 _log = logging.getLogger(__name__)
 
 MODEL_SOURCES = (
-    "kernels/layout.py", "kernels/numerics.py", "kernels/structure.py", "kernels/reference.py",
-    "kernels/generator.py", "model/symbolic.py", "rotations.py", "description/topology.py",
-    "analysis/mobility.py", "analysis/assembly.py", "analysis/elimination.py", "analysis/singularity.py",
+    "kernels/generator.py", "model/parametric.py", "model/symbolic.py", "model/variables.py", "model/table.py",
+    "rotations.py", "description/topology.py",
 )
-"""Modules (relative to the kinematics package) whose source shapes a generated file or the
-compiled code it calls: any change to them gives a new key."""
+"""Modules (relative to the kinematics package) whose source shapes the generated files:
+any change to them gives a new key."""
+
+SHARED_SOURCES = ("kernels/routines.py", "kernels/numerics.py", "kernels/layout.py", "kernels/chain.py")
+"""Modules whose source shapes the compiled shared routines: a change discards their numba cache."""
+
+MANIFEST = "parakin-manifest.json"
+"""Name of the manifest of numba files in each numba cache directory used."""
+
+_lock = threading.RLock()
 
 
 def cache_root() -> Path:
@@ -50,27 +64,34 @@ def cache_root() -> Path:
     return root / "kernels"
 
 
-def _model_sources_hash() -> str:
+@functools.cache
+def _version(distribution: str) -> str:
+    return importlib.metadata.version(distribution)
+
+
+@functools.cache
+def _sources_hash(names: tuple[str, ...]) -> str:
     h = hashlib.sha256()
     package = Path(__file__).parent.parent
-    for name in MODEL_SOURCES:
+    for name in names:
         h.update(name.encode())
         h.update((package / name).read_bytes())
     return h.hexdigest()
 
 
 def cache_key(mechanism) -> str:
-    """sha256 of the mechanism's content, the generator version, the sources that build the
-    model and the kernels (:data:`MODEL_SOURCES`), and the numba and sympy versions."""
+    """sha256 of the mechanism's topology (never a name or a number), the generator version, the
+    sources that shape the generated code (:data:`MODEL_SOURCES`), and the numba and sympy versions."""
     h = hashlib.sha256()
-    for part in (repr(mechanism), GENERATOR_VERSION, _model_sources_hash(), numba.__version__,
-                 sp.__version__):
+    for part in (repr(mechanism.topology()), GENERATOR_VERSION, _sources_hash(MODEL_SOURCES),
+                 _version("numba"), _version("sympy")):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename (no half-written file)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -82,68 +103,117 @@ def _write_atomic(path: Path, data: bytes) -> None:
         raise
 
 
-def _module_name(name: str, key: str) -> str:
-    safe = "".join(ch if ch.isalnum() else "_" for ch in name)
-    return f"pk_{safe}_{key[:16]}"
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
 @dataclass(frozen=True)
 class CacheState:
-    """How a kernel module was obtained."""
+    """The cached files of one topology and how they were obtained."""
 
+    key: str
     directory: Path
-    """The key directory holding the module, meta.json and numba's cache."""
+    """The key directory holding the modules, meta.json, model.pkl and numba's cache."""
     module_file: Path
+    """The generated kernel module."""
+    twin_file: Path
+    """The generated numeric twin."""
+    table: ModelTable
+    """The topology's model table."""
     rebuilt: bool
-    """True when the source was (re)generated in this process."""
+    """True when something was (re)generated in this process."""
     reason: str
     """Why it was (re)generated, or "cache hit"."""
 
 
-def _check_cache(directory: Path, module_file: Path, key: str) -> str | None:
-    """None when the cached source can be trusted, else the reason it cannot."""
-    meta_file = directory / "meta.json"
+# -- meta.json and the generated files -----------------------------------------------------
+def _meta_checksum(meta: dict) -> str:
+    body = {k: v for k, v in meta.items() if k != "checksum"}
+    return _sha(json.dumps(body, sort_keys=True).encode())
+
+
+def _read_meta(directory: Path, key: str) -> tuple[dict | None, str]:
+    """meta.json when it describes this key and is intact, else (None, why not)."""
     try:
-        meta = json.loads(meta_file.read_text(encoding="utf-8"))
+        meta = json.loads((directory / "meta.json").read_text(encoding="utf-8"))
     except FileNotFoundError:
-        return "no cached kernels"
+        return None, "no cached kernels"
     except (OSError, UnicodeDecodeError, ValueError) as e:
-        return f"meta.json unreadable or garbled ({e})"
-    if not isinstance(meta, dict) or meta.get("key") != key or meta.get("generator_version") != GENERATOR_VERSION:
-        return "meta.json does not describe this mechanism and generator"
+        return None, f"meta.json unreadable or garbled ({type(e).__name__})"
+    if not isinstance(meta, dict) or meta.get("checksum") != _meta_checksum(meta):
+        return None, "meta.json garbled (checksum)"
+    if meta.get("key") != key or meta.get("generator_version") != GENERATOR_VERSION:
+        return None, "meta.json does not describe this topology and generator"
+    return meta, ""
+
+
+def _check_file(directory: Path, meta: dict, name: str) -> bytes | None:
+    """The file's bytes when its sha256 is the recorded one, else None."""
     try:
-        data = module_file.read_bytes()
-    except OSError as e:
-        return f"kernel module unreadable ({e})"
-    if hashlib.sha256(data).hexdigest() != meta.get("source_sha256"):
-        return "kernel module does not match its recorded sha256"
-    return _check_numba_index(directory)
-
-
-def _check_numba_index(directory: Path) -> str | None:
-    """numba's index files must unpickle (a garbled one would crash numba)."""
-    pyc = directory / "__pycache__"
-    if not pyc.is_dir():
+        data = (directory / name).read_bytes()
+    except OSError:
         return None
-    for index in pyc.glob("*.nbi"):
-        try:
-            with open(index, "rb") as fh:
-                pickle.load(fh)
-                pickle.loads(fh.read())
-        except Exception as e:  # noqa: BLE001 - any failure means "do not trust"
-            return f"numba cache index {index.name} garbled ({type(e).__name__})"
-    return None
+    return data if _sha(data) == meta.get("files", {}).get(name) else None
 
 
-def prepare_module(model, analysis_fn: Callable[[], object], cache_dir: Path | None = None) -> CacheState:
-    """Make sure a trusted kernel module for ``model`` exists on disk; (re)generate it if not."""
-    key = cache_key(model.mechanism)
+def _module_stem(key: str) -> str:
+    return f"pk_{key[:16]}"
+
+
+def _trusted(directory: Path, key: str) -> tuple[dict | None, str, dict[str, bytes | None]]:
+    """(meta, reason, {file: bytes or None}) of a key directory: what can be trusted."""
+    meta, reason = _read_meta(directory, key)
+    stem = _module_stem(key)
+    names = ("model.pkl", f"{stem}.py", f"{stem}_twin.py")
+    if meta is None:
+        return None, reason, dict.fromkeys(names)
+    return meta, "", {n: _check_file(directory, meta, n) for n in names}
+
+
+def _load_model(data: bytes | None, topology):
+    """The pickled parametric model when intact and of this topology, else None."""
+    if data is None:
+        return None
+    try:
+        model = pickle.loads(data)
+    except Exception:  # noqa: BLE001 - a model that does not unpickle is rebuilt
+        return None
+    return model if getattr(model, "topology", None) == topology else None
+
+
+def prepare(mechanism, cache_dir: Path | None = None) -> CacheState:
+    """Make sure trusted generated files for ``mechanism``'s topology exist on disk; (re)build if not.
+
+    The parametric model is derived only when ``model.pkl`` is not trusted; the modules are
+    regenerated from it when they are not.
+    """
+    key = cache_key(mechanism)
     root = cache_root() if cache_dir is None else Path(cache_dir)
     directory = root / key
-    module_file = directory / f"{_module_name(model.mechanism.name, key)}.py"
-    reason = _check_cache(directory, module_file, key)
-    if reason is None:
-        return CacheState(directory, module_file, False, "cache hit")
+    stem = _module_stem(key)
+    module_file, twin_file = directory / f"{stem}.py", directory / f"{stem}_twin.py"
+    with _lock:
+        meta, reason, files = _trusted(directory, key)
+        if meta is not None and all(v is not None for v in files.values()):
+            return CacheState(key, directory, module_file, twin_file, ModelTable.from_json(meta["table"]),
+                              False, "cache hit")
+        if meta is not None:
+            bad = [n for n, v in files.items() if v is None]
+            reason = f"{', '.join(bad)} missing or not matching meta.json"
+            if any((directory / n).exists() for n in bad):
+                _log.warning("parakin: discarded a corrupted kernel cache file (%s) in %s; rebuilding",
+                             ", ".join(bad), directory)
+        elif reason != "no cached kernels":
+            _log.warning("parakin: discarded a corrupted kernel cache (%s) in %s; rebuilding", reason, directory)
+        model = _load_model(files["model.pkl"], mechanism.topology())
+        return _build(mechanism, key, directory, model, reason)
+
+
+def _build(mechanism, key: str, directory: Path, model, reason: str) -> CacheState:
+    """Derive (unless ``model`` is given) and write the model, the modules and meta.json."""
+    from ..model.parametric import ParametricModel
+    from .generator import generate_kernel_source, generate_twin_source
+
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -151,36 +221,40 @@ def prepare_module(model, analysis_fn: Callable[[], object], cache_dir: Path | N
             f"cannot create the kernel cache directory {str(directory)!r} ({e}); set "
             f"PARAKIN_CACHE to a writable directory"
         ) from e
-    _log.info("compiling the kinematic kernels of %s (once; cached in %s)", model.mechanism.name, directory)
-    structure = build_structure(model, analysis_fn())
-    source = generate_source(model, structure, key)
-    shutil.rmtree(directory / "__pycache__", ignore_errors=True)
-    data = source.encode("utf-8")
-    _write_atomic(module_file, data)
-    meta = {
-        "key": key,
-        "generator": GENERATOR,
-        "generator_version": GENERATOR_VERSION,
-        "numba": numba.__version__,
-        "sympy": sp.__version__,
-        "robot": model.mechanism.name,
-        "robot_file": model.mechanism.source,
-        "module": module_file.name,
-        "source_sha256": hashlib.sha256(data).hexdigest(),
+    _log.info("deriving and generating the kinematic model of %s's topology (once; cached in %s)",
+              mechanism.name, directory)
+    if model is None:
+        model = ParametricModel(mechanism.topology())
+    stem = _module_stem(key)
+    data = {
+        "model.pkl": pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL),
+        f"{stem}.py": generate_kernel_source(model, mechanism, key).encode("utf-8"),
+        f"{stem}_twin.py": generate_twin_source(model, mechanism, key).encode("utf-8"),
     }
-    _write_atomic(directory / "meta.json", json.dumps(meta, indent=2).encode("utf-8"))
-    return CacheState(directory, module_file, True, reason)
+    for name, content in data.items():
+        write_atomic(directory / name, content)
+    table = model.table()
+    meta = {
+        "key": key, "generator": GENERATOR, "generator_version": GENERATOR_VERSION,
+        "numba": _version("numba"), "sympy": _version("sympy"), "robot": mechanism.name,
+        "robot_file": mechanism.source, "table": table.to_json(),
+        "files": {name: _sha(content) for name, content in data.items()},
+    }
+    meta["checksum"] = _meta_checksum(meta)
+    write_atomic(directory / "meta.json", json.dumps(meta, indent=1).encode("utf-8"))
+    return CacheState(key, directory, directory / f"{stem}.py", directory / f"{stem}_twin.py", table, True,
+                      reason)
 
 
-def _import_file(path: Path) -> ModuleType:
+def import_file(path: Path) -> ModuleType:
+    """Import the (verified) module at ``path`` once per process; its name carries the key."""
     name = path.stem
     loaded = sys.modules.get(name)
     if loaded is not None and getattr(loaded, "__file__", None) == str(path):
-        # the module name carries the key: same name, same (verified) content
         return loaded
     spec = importlib.util.spec_from_file_location(name, path)
     if spec is None or spec.loader is None:
-        raise KinematicsError(f"cannot import kernel module {str(path)!r}")
+        raise KinematicsError(f"cannot import generated module {str(path)!r}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     try:
@@ -191,26 +265,109 @@ def _import_file(path: Path) -> ModuleType:
     return module
 
 
-def load_module(
-    model, analysis_fn: Callable[[], object], cache_dir: Path | None = None
-) -> tuple[ModuleType, CacheState]:
-    """The imported kernel module of ``model`` and how it was obtained.
+# -- numba's files: checked before loading, recorded after writing --------------------------
+def _numba_files(cache_path: Path, py_func) -> list[Path]:
+    """numba's index and data files of ``py_func`` in ``cache_path``."""
+    stem = Path(py_func.__code__.co_filename).stem
+    return sorted(cache_path.glob(f"{stem}.{py_func.__qualname__}-*.nb[ic]"))
 
-    A cached module that does not import is not trusted: its directory is removed and the
-    module generated again, once; a fresh module that still does not import is an error.
-    """
-    state = prepare_module(model, analysis_fn, cache_dir)
+
+def _read_manifest(cache_path: Path) -> dict:
     try:
-        return _import_file(state.module_file), state
-    except Exception as e:  # noqa: BLE001 - a module that does not import is not trusted
-        first_error = e
-    shutil.rmtree(state.directory, ignore_errors=True)
-    state = prepare_module(model, analysis_fn, cache_dir)
-    try:
-        module = _import_file(state.module_file)
-    except Exception as e2:
-        raise KinematicsError(
-            f"generated kernel module {str(state.module_file)!r} does not import: {e2}"
-        ) from e2
-    return module, CacheState(state.directory, state.module_file, True,
-                              f"cached module did not import ({type(first_error).__name__})")
+        data = json.loads((cache_path / MANIFEST).read_text(encoding="utf-8"))
+        return data if isinstance(data, dict) else {}
+    except (OSError, UnicodeDecodeError, ValueError):
+        return {}
+
+
+def _check_numba_files(cache_path: Path, py_func, sources: str) -> None:
+    """Delete ``py_func``'s numba files unless each is recorded with its sha256 and ``sources``."""
+    files = _numba_files(cache_path, py_func)
+    if not files:
+        return
+    manifest = _read_manifest(cache_path)
+    corrupted = []
+    trusted = True
+    for f in files:
+        entry = manifest.get(f.name)
+        try:
+            digest = _sha(f.read_bytes())
+        except OSError:
+            digest = None
+        if not isinstance(entry, dict) or entry.get("sources") != sources:
+            trusted = False  # written by other sources, or by a process that did not record it
+        elif entry.get("sha256") != digest:
+            trusted = False
+            corrupted.append(f.name)
+    if trusted:
+        return
+    if corrupted:
+        _log.warning("parakin: discarded a corrupted numba cache file (%s) in %s; compiling again",
+                     ", ".join(corrupted), cache_path)
+    for f in files:
+        with contextlib.suppress(OSError):
+            f.unlink()
+
+
+def _record_numba_files(cache_path: Path, py_func, sources: str) -> None:
+    """Record the sha256 of ``py_func``'s numba files (just written or loaded) in the manifest."""
+    files = _numba_files(cache_path, py_func)
+    if not files:
+        return
+    manifest = _read_manifest(cache_path)
+    for f in files:
+        with contextlib.suppress(OSError):
+            manifest[f.name] = {"sha256": _sha(f.read_bytes()), "sources": sources}
+    with contextlib.suppress(OSError):
+        write_atomic(cache_path / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True).encode("utf-8"))
+
+
+def compiled_entry(dispatcher, signature: tuple) -> None:
+    """Compile (or load, checked) ``dispatcher`` for ``signature`` only, then refuse other signatures."""
+    from numba.core.caching import FunctionCache
+
+    with _lock:
+        if tuple(signature) in dispatcher.overloads:
+            return
+        py_func = dispatcher.py_func
+        cache_path = Path(FunctionCache(py_func).cache_path)
+        sources = _sources_hash(SHARED_SOURCES)
+        _check_numba_files(cache_path, py_func, sources)
+        dispatcher.compile(signature)
+        _record_numba_files(cache_path, py_func, sources)
+        dispatcher.disable_compile()
+
+
+def compiled_cfunc(py_func, which: str, module_sha: str):
+    """The cfunc of generated ``py_func`` ("fj" or "weld"), its numba cache checked first and recorded after."""
+    from numba import cfunc, types
+    from numba.core.caching import FunctionCache
+
+    pointers = [types.CPointer(types.float64)] * (4 if which == "fj" else 3)
+    with _lock:
+        cache_path = Path(FunctionCache(py_func).cache_path)
+        _check_numba_files(cache_path, py_func, module_sha)
+        fn = cfunc(types.void(*pointers), cache=True)(py_func)
+        _record_numba_files(cache_path, py_func, module_sha)
+        return fn
+
+
+def module_sha(state: CacheState) -> str:
+    """sha256 of the (verified) kernel module of ``state``."""
+    return _sha(state.module_file.read_bytes())
+
+
+_prepared: dict[tuple[str, str], tuple[CacheState, ModuleType]] = {}
+
+
+def topology_cache(mechanism, cache_dir: Path | None = None) -> tuple[CacheState, ModuleType]:
+    """The cache state of ``mechanism``'s topology and its imported numeric twin, once per process and root."""
+    root = cache_root() if cache_dir is None else Path(cache_dir)
+    memo = (cache_key(mechanism), str(root))
+    with _lock:
+        found = _prepared.get(memo)
+        if found is None:
+            state = prepare(mechanism, root)
+            found = (state, import_file(state.twin_file))
+            _prepared[memo] = found
+        return found

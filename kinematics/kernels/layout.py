@@ -71,3 +71,54 @@ DEFAULT_TOL = 1e-10
 """Default tolerance on ||F||_2."""
 DEFAULT_MAX_ITER = 50
 DEFAULT_MAX_STEP = 1.0
+
+# Layout of the geometry arrays ``gf`` (float64) and ``gi`` (int64): everything a geometry
+# binds (kinematics.kernels.binding), read by the shared routines (kinematics.kernels.routines).
+# ``gi`` starts with the scalars G_*, then one (offset, rows, columns) descriptor per array
+# of GI_ARRAYS (offsets into gi) and of GF_ARRAYS (offsets into gf), then the int arrays.
+G_NX = 0
+"""dim X."""
+G_NROWS = 1
+"""Rows of the topology's F(X, p) (trivial rows of this geometry included)."""
+G_NEQ = 2
+"""Rows of F of this geometry (the trivial ones excluded)."""
+G_NP = 3
+"""Size of the geometry vector p."""
+G_NOUT = 4
+"""Rows of A and B: n_eq - rank N - n_redundant."""
+G_NSIG = 5
+"""Entries of the working-mode signature."""
+G_RANK_N = 6
+G_RANK_A = 7
+G_RANK_B = 8
+G_NRED = 9
+"""Redundant equations (n_eq - rank E_k)."""
+G_FLIP = 10
+"""Global orientation sign of O (+1 or -1)."""
+G_NWELD = 11
+"""Link-coincidence constraints."""
+G_FJ = 12
+"""Address of the topology's compiled ``fj(x, p, f, J)``."""
+G_WELD = 13
+"""Address of its ``weld(x, p, w)`` (0 when it has no link-coincidence constraint)."""
+G_MB = 14
+"""Largest dimension of an IK or FK block (scratch size)."""
+G_MM = 15
+"""Scratch size of the elimination's matrices."""
+N_SCALARS = 16
+
+GI_ARRAYS = ("ACT", "PAS", "OPS", "IK_ROWS", "IK_NR", "IK_COLS", "IK_NC", "FK_ROWS", "FK_NR", "FK_COLS",
+             "FK_NC", "NB_ROWS", "NB_NR", "NB_COLS", "NB_NC", "NB_RANK", "NB_PIV", "REF_SIG", "CONE_RX",
+             "CONE_RY", "TRIVIAL")
+"""The int arrays of ``gi``, in order (2-D ones padded to their widest row)."""
+GF_ARRAYS = ("P", "RS", "CS", "LO", "HI", "CONE_COS", "O_REF")
+"""The float arrays of ``gf``, in order."""
+(A_ACT, A_PAS, A_OPS, A_IK_ROWS, A_IK_NR, A_IK_COLS, A_IK_NC, A_FK_ROWS, A_FK_NR, A_FK_COLS, A_FK_NC,
+ A_NB_ROWS, A_NB_NR, A_NB_COLS, A_NB_NC, A_NB_RANK, A_NB_PIV, A_REF_SIG, A_CONE_RX, A_CONE_RY,
+ A_TRIVIAL) = (N_SCALARS + 3 * k for k in range(len(GI_ARRAYS)))
+"""Descriptor slots (offset, rows, columns) of the int arrays in ``gi``."""
+(F_P, F_RS, F_CS, F_LO, F_HI, F_CONE_COS, F_O_REF) = (
+    N_SCALARS + 3 * (len(GI_ARRAYS) + k) for k in range(len(GF_ARRAYS)))
+"""Descriptor slots (in ``gi``) of the float arrays in ``gf``."""
+GI_HEADER = N_SCALARS + 3 * (len(GI_ARRAYS) + len(GF_ARRAYS))
+"""Where the int arrays start in ``gi``."""

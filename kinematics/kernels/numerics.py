@@ -1,11 +1,14 @@
-"""Compiled linear algebra shared by every generated kernel module (numba, cached once).
+"""Compiled linear algebra of the shared routines (numba): small dense helpers and the elimination.
 
-Small dense helpers (closed-form 2x2/3x3 solves and singular values, LU, one-sided
-Jacobi), the block Newton step, the oriented elimination of the passive variables
-(O, A = O^T K, B = O^T M, eq. 12-13) and the working-mode and limit checks. Generated
-modules call them as ``rt.<name>`` (``from kinematics.kernels import numerics as rt``);
-their integer arguments come through arrays so that numba types them as int64 and
-compiles each helper once for every robot.
+LU with partial pivoting (solves and determinant signs), one-sided Jacobi (singular values
+and null vectors), the block Newton step, the oriented elimination of the passive
+variables (O, A = O^T K, B = O^T M, eq. 12-13) and the working-mode and limit checks.
+They are called only from :mod:`kinematics.kernels.routines`, whose entry points are the
+ones compiled and cached: a helper is compiled with the entry that calls it, once per
+machine, whatever the robot. Integer sizes come as int64 arguments, never as literals,
+so that every helper has one signature. Closed forms are kept only where they pay at run
+time on the common robots: the cross product of a 3x2 leg block of N, the 2x2 singular
+values.
 """
 
 from __future__ import annotations
@@ -14,17 +17,23 @@ import math
 
 from numba import njit
 
+_jit = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
+"""Helpers check their own divisions (no Python exception paths to compile) and are called
+from compiled code only (no Python wrappers to compile)."""
 
-@njit(cache=True)
-def norm2(v):
+
+@_jit
+def norm2(v, n):
+    """Euclidean norm of v[:n]."""
     s = 0.0
-    for i in range(v.shape[0]):
+    for i in range(n):
         s += v[i] * v[i]
     return math.sqrt(s)
 
 
-@njit(cache=True)
+@_jit
 def scaled_norm(f, RS):
+    """Norm of f * RS (the row-scaled residual)."""
     s = 0.0
     for i in range(f.shape[0]):
         t = f[i] * RS[i]
@@ -32,42 +41,31 @@ def scaled_norm(f, RS):
     return math.sqrt(s)
 
 
-@njit(cache=True)
-def _lu_solve(A, b, n):
-    """Solve A[:n, :n] y = b[:n] in place (partial pivoting); False when singular."""
+@_jit
+def lu_solve(A, b, n):
+    """Solve A[:n, :n] y = b[:n] in place (partial pivoting; A is overwritten); False when singular."""
     amax = 0.0
     for i in range(n):
         for j in range(n):
-            a = abs(A[i, j])
-            if a > amax:
-                amax = a
+            amax = max(amax, abs(A[i, j]))
     if amax == 0.0:
         return False
     for k in range(n):
         p = k
-        best = abs(A[k, k])
         for i in range(k + 1, n):
-            a = abs(A[i, k])
-            if a > best:
-                best = a
+            if abs(A[i, k]) > abs(A[p, k]):
                 p = i
-        if best <= 1e-14 * amax:
+        if abs(A[p, k]) <= 1e-14 * amax:
             return False
         if p != k:
             for j in range(n):
-                t = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = t
-            t = b[k]
-            b[k] = b[p]
-            b[p] = t
-        piv = A[k, k]
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            b[k], b[p] = b[p], b[k]
         for i in range(k + 1, n):
-            m = A[i, k] / piv
-            if m != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= m * A[k, j]
-                b[i] -= m * b[k]
+            m = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= m * A[k, j]
+            b[i] -= m * b[k]
     for k in range(n - 1, -1, -1):
         s = b[k]
         for j in range(k + 1, n):
@@ -76,186 +74,40 @@ def _lu_solve(A, b, n):
     return True
 
 
-@njit(cache=True)
-def solve_small(A, b, n):
-    """Solve A[:n, :n] y = b[:n] in place: closed forms for n <= 3, else LU; False when singular."""
-    if n == 1:
-        if A[0, 0] == 0.0:
-            return False
-        b[0] /= A[0, 0]
-        return True
-    if n == 2:
-        a, c, d, e = A[0, 0], A[0, 1], A[1, 0], A[1, 1]
-        det = a * e - c * d
-        scale = max(abs(a), abs(c), abs(d), abs(e))
-        if abs(det) <= 1e-14 * scale * scale:
-            return False
-        b0, b1 = b[0], b[1]
-        b[0] = (e * b0 - c * b1) / det
-        b[1] = (a * b1 - d * b0) / det
-        return True
-    if n == 3:
-        a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
-        a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
-        a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
-        c00 = a11 * a22 - a12 * a21
-        c01 = a12 * a20 - a10 * a22
-        c02 = a10 * a21 - a11 * a20
-        det = a00 * c00 + a01 * c01 + a02 * c02
-        scale = max(abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12),
-                    abs(a20), abs(a21), abs(a22))
-        if abs(det) <= 1e-14 * scale * scale * scale:
-            return _lu_solve(A, b, 3)
-        b0, b1, b2 = b[0], b[1], b[2]
-        b[0] = (c00 * b0 + (a02 * a21 - a01 * a22) * b1 + (a01 * a12 - a02 * a11) * b2) / det
-        b[1] = (c01 * b0 + (a00 * a22 - a02 * a20) * b1 + (a02 * a10 - a00 * a12) * b2) / det
-        b[2] = (c02 * b0 + (a01 * a20 - a00 * a21) * b1 + (a00 * a11 - a01 * a10) * b2) / det
-        return True
-    return _lu_solve(A, b, n)
-
-
-@njit(cache=True)
-def solve3_entries(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):
-    """Solve a 3x3 system given by its entries (adjugate); returns (ok, y0, y1, y2)."""
-    c00 = a11 * a22 - a12 * a21
-    c01 = a12 * a20 - a10 * a22
-    c02 = a10 * a21 - a11 * a20
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    sc = max(abs(a00), abs(a01), abs(a02), abs(a10), abs(a11), abs(a12), abs(a20), abs(a21), abs(a22))
-    if not (abs(det) > 1e-14 * sc * sc * sc):
-        return False, 0.0, 0.0, 0.0
-    inv = 1.0 / det
-    return (True,
-            (c00 * b0 + (a02 * a21 - a01 * a22) * b1 + (a01 * a12 - a02 * a11) * b2) * inv,
-            (c01 * b0 + (a00 * a22 - a02 * a20) * b1 + (a02 * a10 - a00 * a12) * b2) * inv,
-            (c02 * b0 + (a01 * a20 - a00 * a21) * b1 + (a00 * a11 - a01 * a10) * b2) * inv)
-
-
-@njit(cache=True)
-def solve2_entries(a00, a01, a10, a11, b0, b1):
-    """Solve a 2x2 system given by its entries; returns (ok, y0, y1)."""
-    det = a00 * a11 - a01 * a10
-    sc = max(abs(a00), abs(a01), abs(a10), abs(a11))
-    if not (abs(det) > 1e-14 * sc * sc):
-        return False, 0.0, 0.0
-    return True, (a11 * b0 - a01 * b1) / det, (a00 * b1 - a10 * b0) / det
-
-
-@njit(cache=True)
-def singular_values_3x3(W):
-    """Singular values (s1 >= s2 >= s3) of the 3x3 W[:3, :3] in closed form, or ok=False.
-
-    s1, s2 come from the eigenvalues of W^T W (trigonometric method) and
-    s3 = |det W| / (s1 s2), which stays accurate to ~eps * s1 even when s3 is tiny. The
-    trigonometric method loses accuracy when two eigenvalues nearly coincide
-    (|r| -> 1) or s2 is tiny; then ok is False and the caller uses Jacobi.
-    Returns (ok, s1, s2, s3).
-    """
-    g00 = W[0, 0] * W[0, 0] + W[1, 0] * W[1, 0] + W[2, 0] * W[2, 0]
-    g11 = W[0, 1] * W[0, 1] + W[1, 1] * W[1, 1] + W[2, 1] * W[2, 1]
-    g22 = W[0, 2] * W[0, 2] + W[1, 2] * W[1, 2] + W[2, 2] * W[2, 2]
-    g01 = W[0, 0] * W[0, 1] + W[1, 0] * W[1, 1] + W[2, 0] * W[2, 1]
-    g02 = W[0, 0] * W[0, 2] + W[1, 0] * W[1, 2] + W[2, 0] * W[2, 2]
-    g12 = W[0, 1] * W[0, 2] + W[1, 1] * W[1, 2] + W[2, 1] * W[2, 2]
-    det = (W[0, 0] * (W[1, 1] * W[2, 2] - W[1, 2] * W[2, 1])
-           - W[0, 1] * (W[1, 0] * W[2, 2] - W[1, 2] * W[2, 0])
-           + W[0, 2] * (W[1, 0] * W[2, 1] - W[1, 1] * W[2, 0]))
-    q = (g00 + g11 + g22) / 3.0
-    p1 = g01 * g01 + g02 * g02 + g12 * g12
-    d0, d1, d2 = g00 - q, g11 - q, g22 - q
-    p = math.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1) / 6.0)
-    if p <= 1e-14 * q:
-        s = math.sqrt(max(q, 0.0))
-        return True, s, s, s
-    r = (d0 * (d1 * d2 - g12 * g12) - g01 * (g01 * d2 - g12 * g02)
-         + g02 * (g01 * g12 - d1 * g02)) / (2.0 * p * p * p)
-    if abs(r) > 0.9:
-        return False, 0.0, 0.0, 0.0
-    phi = math.acos(r) / 3.0
-    lam1 = q + 2.0 * p * math.cos(phi)
-    lam3 = q + 2.0 * p * math.cos(phi + 2.0943951023931957)
-    lam2 = 3.0 * q - lam1 - lam3
-    if not (lam2 > 1e-6 * lam1):
-        return False, 0.0, 0.0, 0.0
-    s1 = math.sqrt(lam1)
-    s2 = math.sqrt(lam2)
-    return True, s1, s2, abs(det) / (s1 * s2)
-
-
-@njit(cache=True)
-def singular_values_2x2(W):
-    """Singular values (s1 >= s2) of the 2x2 W[:2, :2], closed form (no cancellation)."""
-    a, b, c, d = W[0, 0], W[0, 1], W[1, 0], W[1, 1]
-    p = math.sqrt((a + d) * (a + d) + (b - c) * (b - c))
-    q = math.sqrt((a - d) * (a - d) + (b + c) * (b + c))
-    s1 = 0.5 * (p + q)
-    s2 = abs(a * d - b * c) / s1 if s1 > 0.0 else 0.0
-    return s1, s2
-
-
-@njit(cache=True)
-def _det_sign(A, n):
-    """Sign of det A[:n, :n] (partial pivoting; A is overwritten). 0 when exactly singular."""
+@_jit
+def det_sign(A, n):
+    """Sign of det A[:n, :n] (partial pivoting; A is overwritten); 0 when exactly singular."""
     sign = 1
     for k in range(n):
         p = k
-        best = abs(A[k, k])
         for i in range(k + 1, n):
-            a = abs(A[i, k])
-            if a > best:
-                best = a
+            if abs(A[i, k]) > abs(A[p, k]):
                 p = i
-        if best == 0.0:
+        if A[p, k] == 0.0:
             return 0
         if p != k:
             sign = -sign
             for j in range(n):
-                t = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = t
-        piv = A[k, k]
-        if piv < 0.0:
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+        if A[k, k] < 0.0:
             sign = -sign
         for i in range(k + 1, n):
-            m = A[i, k] / piv
-            if m != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= m * A[k, j]
+            m = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= m * A[k, j]
     return sign
 
 
-@njit(cache=True)
-def _det_sign_small(A, n):
-    """Sign of det A[:n, :n]: closed forms for n <= 3, else LU (A is overwritten then)."""
-    if n == 1:
-        d = A[0, 0]
-    elif n == 2:
-        d = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-    elif n == 3:
-        d = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
-             - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
-             + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
-    else:
-        return _det_sign(A, n)
-    if d > 0.0:
-        return 1
-    if d < 0.0:
-        return -1
-    return 0
-
-
-@njit(cache=True)
-def _one_sided_jacobi(W, d, m, V, want_v, s):
+@_jit
+def jacobi(W, d, m, V, s):
     """One-sided (Hestenes) Jacobi on the m columns of W[:d, :m], in place.
 
-    On return the columns are orthogonal, ``s[:m]`` holds their norms (the singular
-    values of the input, unsorted) and, when ``want_v``, ``V[:m, :m]`` the rotation with
-    ``W_in V = W_out``.
+    On return the columns are orthogonal, ``s[:m]`` holds their norms (the singular values
+    of the input, unsorted) and ``V[:m, :m]`` the rotation with ``W_in V = W_out``.
     """
-    if want_v:
-        for i in range(m):
-            for j in range(m):
-                V[i, j] = 1.0 if i == j else 0.0
+    for i in range(m):
+        for j in range(m):
+            V[i, j] = 1.0 if i == j else 0.0
     frob = 0.0
     for j in range(m):
         for i in range(d):
@@ -269,11 +121,9 @@ def _one_sided_jacobi(W, d, m, V, want_v, s):
                 beta = 0.0
                 gamma = 0.0
                 for i in range(d):
-                    wp = W[i, p]
-                    wq = W[i, q]
-                    alpha += wp * wp
-                    beta += wq * wq
-                    gamma += wp * wq
+                    alpha += W[i, p] * W[i, p]
+                    beta += W[i, q] * W[i, q]
+                    gamma += W[i, p] * W[i, q]
                 if alpha <= tiny or beta <= tiny or abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
                     continue
                 rotated = True
@@ -282,16 +132,9 @@ def _one_sided_jacobi(W, d, m, V, want_v, s):
                 c = 1.0 / math.sqrt(1.0 + t * t)
                 sn = c * t
                 for i in range(d):
-                    wp = W[i, p]
-                    wq = W[i, q]
-                    W[i, p] = c * wp - sn * wq
-                    W[i, q] = sn * wp + c * wq
-                if want_v:
-                    for i in range(m):
-                        vp = V[i, p]
-                        vq = V[i, q]
-                        V[i, p] = c * vp - sn * vq
-                        V[i, q] = sn * vp + c * vq
+                    W[i, p], W[i, q] = c * W[i, p] - sn * W[i, q], sn * W[i, p] + c * W[i, q]
+                for i in range(m):
+                    V[i, p], V[i, q] = c * V[i, p] - sn * V[i, q], sn * V[i, p] + c * V[i, q]
         if not rotated:
             break
     for j in range(m):
@@ -301,8 +144,8 @@ def _one_sided_jacobi(W, d, m, V, want_v, s):
         s[j] = math.sqrt(a)
 
 
-@njit(cache=True)
-def _order_descending(s, m, order):
+@_jit
+def order_descending(s, m, order):
     """Indices of s[:m] sorted by decreasing value (insertion sort; m is small)."""
     for i in range(m):
         order[i] = i
@@ -315,109 +158,8 @@ def _order_descending(s, m, order):
         order[j + 1] = k
 
 
-@njit(cache=True)
-def block_newton_step(J, f, RS, CS, rows, nr, cols, nc, nb, dx, W, G, v):
-    """Newton step ``dx`` (n_x,) on the unknown columns, block by block, in scaled units.
-
-    Square regular blocks: exact Newton (LU). Otherwise damped Gauss-Newton, minimum-norm
-    for under-determined blocks, least squares for over-determined ones.
-    """
-    for i in range(dx.shape[0]):
-        dx[i] = 0.0
-    for b in range(nb):
-        m = nr[b]
-        n = nc[b]
-        if n == 0 or m == 0:
-            continue
-        ok = False
-        if m == n:
-            for i in range(m):
-                r = rows[b, i]
-                for j in range(n):
-                    c = cols[b, j]
-                    W[i, j] = J[r, c] * RS[r] * CS[c]
-                v[i] = -f[r] * RS[r]
-            ok = solve_small(W, v, n)
-            if ok:
-                for j in range(n):
-                    c = cols[b, j]
-                    dx[c] = v[j] * CS[c]
-        if not ok:
-            _damped_block_step(J, f, RS, CS, rows, cols, b, m, n, dx, W, G, v)
-
-
-@njit(cache=True)
-def _damped_block_step(J, f, RS, CS, rows, cols, b, m, n, dx, W, G, v):
-    """Damped Gauss-Newton step of block b: minimum-norm when under-determined, else least squares.
-
-    For blocks that are not square, or square and singular (then damped more strongly).
-    """
-    for i in range(m):
-        r = rows[b, i]
-        for j in range(n):
-            c = cols[b, j]
-            W[i, j] = J[r, c] * RS[r] * CS[c]
-    lam_rel = 1e-6 if m == n else 1e-12
-    if m < n:
-        # (Js Js^T + lam I) z = -fs, dx = Js^T z
-        tr = 0.0
-        for i in range(m):
-            for k in range(m):
-                a = 0.0
-                for j in range(n):
-                    a += W[i, j] * W[k, j]
-                G[i, k] = a
-            tr += G[i, i]
-        lam = lam_rel * tr / m + 1e-300
-        for i in range(m):
-            G[i, i] += lam
-            v[i] = -f[rows[b, i]] * RS[rows[b, i]]
-        if solve_small(G, v, m):
-            for j in range(n):
-                a = 0.0
-                for i in range(m):
-                    a += W[i, j] * v[i]
-                c = cols[b, j]
-                dx[c] = a * CS[c]
-    else:
-        # (Js^T Js + lam I) y = -Js^T fs
-        tr = 0.0
-        for j in range(n):
-            for k in range(n):
-                a = 0.0
-                for i in range(m):
-                    a += W[i, j] * W[i, k]
-                G[j, k] = a
-            tr += G[j, j]
-        lam = lam_rel * tr / n + 1e-300
-        for j in range(n):
-            G[j, j] += lam
-            a = 0.0
-            for i in range(m):
-                r = rows[b, i]
-                a -= W[i, j] * f[r] * RS[r]
-            v[j] = a
-        if solve_small(G, v, n):
-            for j in range(n):
-                c = cols[b, j]
-                dx[c] = v[j] * CS[c]
-
-
-@njit(cache=True)
-def step_length(dx, CS, max_step):
-    """Largest t <= 1 with |t dx_j| / CS_j <= max_step for every unknown."""
-    big = 0.0
-    for j in range(dx.shape[0]):
-        a = abs(dx[j]) / CS[j]
-        if a > big:
-            big = a
-    if big > max_step:
-        return max_step / big
-    return 1.0
-
-
-@njit(cache=True)
-def _kth_largest(v, n, k):
+@_jit
+def kth_largest(v, n, k):
     """The k-th largest of v[:n] (k >= 1); v[:n] is sorted in place, decreasing."""
     for i in range(1, n):
         a = v[i]
@@ -429,28 +171,97 @@ def _kth_largest(v, n, k):
     return v[k - 1] if n >= k else 0.0
 
 
-@njit(cache=True)
-def _leg_null_vector(J, RS, CS, PAS, NB_ROWS, NB_COLS, b, m, n, r, O0, col, svals, n_sv):
-    """Leg blocks of N of shape 3x2 (rank 2) or 2x1 (rank 1), in closed form.
+@_jit
+def block_newton_step(J, f, RS, CS, rows, nr, cols, nc, dx, W, G, v):
+    """Newton step ``dx`` (n_x,) on the unknown columns, block by block, in scaled units.
+
+    Square regular blocks: exact Newton (LU). Otherwise damped Gauss-Newton, minimum-norm
+    for under-determined blocks, least squares for over-determined ones (and more strongly
+    damped for square singular ones).
+    """
+    for i in range(dx.shape[0]):
+        dx[i] = 0.0
+    for b in range(nr.shape[0]):
+        m = nr[b]
+        n = nc[b]
+        if n == 0 or m == 0:
+            continue
+        for i in range(m):
+            r = rows[b, i]
+            v[i] = -f[r] * RS[r]
+            for j in range(n):
+                W[i, j] = J[r, cols[b, j]] * RS[r] * CS[cols[b, j]]
+        if m == n and lu_solve(W, v, n):
+            for j in range(n):
+                dx[cols[b, j]] = v[j] * CS[cols[b, j]]
+        else:
+            damped_block_step(J, f, RS, CS, rows, cols, b, m, n, dx, W, G, v)
+
+
+@_jit
+def damped_block_step(J, f, RS, CS, rows, cols, b, m, n, dx, W, G, v):
+    """Damped Gauss-Newton step of block b: minimum-norm when m < n, else least squares."""
+    for i in range(m):
+        for j in range(n):
+            W[i, j] = J[rows[b, i], cols[b, j]] * RS[rows[b, i]] * CS[cols[b, j]]
+    lam_rel = 1e-6 if m == n else 1e-12
+    k = min(m, n)
+    tr = 0.0
+    for a in range(k):
+        for c in range(k):
+            g = 0.0
+            if m < n:  # (Js Js^T + lam I) z = -fs, dx = Js^T z
+                for j in range(n):
+                    g += W[a, j] * W[c, j]
+            else:  # (Js^T Js + lam I) y = -Js^T fs
+                for i in range(m):
+                    g += W[i, a] * W[i, c]
+            G[a, c] = g
+        tr += G[a, a]
+    lam = lam_rel * tr / k + 1e-300
+    for a in range(k):
+        G[a, a] += lam
+        if m < n:
+            v[a] = -f[rows[b, a]] * RS[rows[b, a]]
+        else:
+            g = 0.0
+            for i in range(m):
+                g -= W[i, a] * f[rows[b, i]] * RS[rows[b, i]]
+            v[a] = g
+    if not lu_solve(G, v, k):
+        return
+    for j in range(n):
+        y = v[j]
+        if m < n:
+            y = 0.0
+            for i in range(m):
+                y += W[i, j] * v[i]
+        dx[cols[b, j]] = y * CS[cols[b, j]]
+
+
+@_jit
+def step_length(dx, CS, max_step):
+    """Largest t <= 1 with |t dx_j| / CS_j <= max_step for every unknown."""
+    big = 0.0
+    for j in range(dx.shape[0]):
+        big = max(big, abs(dx[j]) / CS[j])
+    return max_step / big if big > max_step else 1.0
+
+
+@_jit
+def leg_null_vector(Es, rows, cols, b, m, n, r, O0, col, svals, n_sv):
+    """Leg block b of the scaled N of shape 3x2 (rank 2) or 2x1 (rank 1), in closed form.
 
     The null vector is the normalised cross product of the columns (3x2) or the column
-    turned by +90 deg (2x1): exactly the orientation det([N_b | o]) > 0. Writes it in
-    column ``col`` of O0 and the block's singular values at svals[n_sv:]; returns False
-    (nothing written) for other shapes or a degenerate block.
+    turned by +90 deg (2x1): exactly the orientation det([N_b | o]) > 0. ``cols`` are
+    columns of Es. Writes it in column ``col`` of O0 and the block's singular values at
+    svals[n_sv:]; returns False (nothing written) for other shapes or a degenerate block.
     """
     if m == 3 and n == 2 and r == 2:
-        r0, r1, r2 = NB_ROWS[b, 0], NB_ROWS[b, 1], NB_ROWS[b, 2]
-        c0 = PAS[NB_COLS[b, 0]]
-        c1 = PAS[NB_COLS[b, 1]]
-        u0 = J[r0, c0] * RS[r0] * CS[c0]
-        u1 = J[r1, c0] * RS[r1] * CS[c0]
-        u2 = J[r2, c0] * RS[r2] * CS[c0]
-        v0 = J[r0, c1] * RS[r0] * CS[c1]
-        v1 = J[r1, c1] * RS[r1] * CS[c1]
-        v2 = J[r2, c1] * RS[r2] * CS[c1]
-        w0 = u1 * v2 - u2 * v1
-        w1 = u2 * v0 - u0 * v2
-        w2 = u0 * v1 - u1 * v0
+        r0, r1, r2 = rows[b, 0], rows[b, 1], rows[b, 2]
+        u0, u1, u2 = Es[r0, cols[0]], Es[r1, cols[0]], Es[r2, cols[0]]
+        v0, v1, v2 = Es[r0, cols[1]], Es[r1, cols[1]], Es[r2, cols[1]]
+        w0, w1, w2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
         nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         a = u0 * u0 + u1 * u1 + u2 * u2
         bb = v0 * v0 + v1 * v1 + v2 * v2
@@ -465,10 +276,8 @@ def _leg_null_vector(J, RS, CS, PAS, NB_ROWS, NB_COLS, b, m, n, r, O0, col, sval
         svals[n_sv + 1] = nw / s1
         return True
     if m == 2 and n == 1 and r == 1:
-        r0, r1 = NB_ROWS[b, 0], NB_ROWS[b, 1]
-        c0 = PAS[NB_COLS[b, 0]]
-        u0 = J[r0, c0] * RS[r0] * CS[c0]
-        u1 = J[r1, c0] * RS[r1] * CS[c0]
+        r0, r1 = rows[b, 0], rows[b, 1]
+        u0, u1 = Es[r0, cols[0]], Es[r1, cols[0]]
         nu = math.sqrt(u0 * u0 + u1 * u1)
         if nu == 0.0:
             return False
@@ -479,135 +288,120 @@ def _leg_null_vector(J, RS, CS, PAS, NB_ROWS, NB_COLS, b, m, n, r, O0, col, sval
     return False
 
 
-@njit(cache=True)
-def oriented_elimination(J, RS, CS, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV,
-                         RANK_N, N_RED, O_REF, FLIP, O, A, B, Wm, vm, im):
-    """Oriented left null space O of the scaled N, A = O^T K, B = O^T M; returns sigma_N.
+@_jit
+def jacobi_null_block(Es, rows, cols, piv, b, m, n, r, O0, col, svals, n_sv, W, V, Mo, s, order):
+    """Null vectors of block b of the scaled N by Jacobi on its transpose, oriented; returns the new n_sv.
 
-    ``J`` is the unscaled E_k (n_eq, n_x); scaling D_r E_k D_c is applied on the fly.
-    Outputs ``O`` (n_eq, k), ``A`` (k, n_op), ``B`` (k, n_a), k = n_eq - rank N - n_red.
-    Scratch: ``Wm`` (>= 6, MM, MM), ``vm`` (>= 2, MV), ``im`` (>= 2, MV) with
-    MM >= max(n_eq, n_a + n_op, block sizes) and MV >= n_eq + n_p.
-
-    The common path (leg blocks in closed form, no redundant equations) stays in this
-    function; the other blocks and the redundant removal are steps of their own. Cutting
-    the common path into calls was measured to cost 8-14 % of the batched measures.
+    ``cols`` are columns of Es (X indices); the block's null vectors go to columns
+    col .. col + m - r of O0, oriented so that det([N_b[:, piv] | O_b]) > 0.
     """
-    n_eq = J.shape[0]
-    k0 = n_eq - RANK_N
-    O0 = Wm[0]
-    svals = vm[1]
-    for i in range(n_eq):
-        for t in range(k0):
-            O0[i, t] = 0.0
-    n_sv = 0
-    col = 0
-    col_block = im[1]
-    for b in range(NB_NR.shape[0]):
-        m = NB_NR[b]
-        n = NB_NC[b]
-        r = NB_RANK[b]
-        for t in range(m - r):
-            col_block[col + t] = b
-        if n > 0 and _leg_null_vector(J, RS, CS, PAS, NB_ROWS, NB_COLS, b, m, n, r, O0, col, svals, n_sv):
-            n_sv += min(m, n)
-        elif n > 0:
-            n_sv = _jacobi_null_block(J, RS, CS, PAS, NB_ROWS, NB_COLS, NB_PIV, b, m, n, r, O0, col, svals,
-                                      n_sv, Wm[1], Wm[2], Wm[3], vm[0], im[0])
-        else:
-            for t in range(m):
-                O0[NB_ROWS[b, t], col + t] = 1.0
-        col += m - r
-    if FLIP < 0 and k0 > 0:
-        # one global sign so that det([N_piv | O]) > 0 in X's own row and column order
-        for i in range(n_eq):
-            O0[i, k0 - 1] = -O0[i, k0 - 1]
-    if RANK_N == 0:
-        sigma_n = math.inf
-    else:
-        sigma_n = _kth_largest(svals, n_sv, RANK_N)
-    n_a = ACT.shape[0]
-    n_op = OPS.shape[0]
-    k = k0 - N_RED
-    if N_RED > 0 and k0 > 0:
-        _remove_redundant(J, RS, CS, ACT, OPS, O0, k0, k, O_REF, O, Wm[4], Wm[5], Wm[1], vm[0], im[0])
-        _dense_products(J, RS, CS, ACT, OPS, O, k, A, B)
-        return sigma_n
-    # O = O0 is block diagonal: A and B rows only sum over their block's rows
-    for i in range(n_eq):
-        for t in range(k):
-            O[i, t] = O0[i, t]
-    for t in range(k):
-        b = col_block[t]
-        for j in range(n_op):
-            c = OPS[j]
-            a = 0.0
-            for u in range(NB_NR[b]):
-                i = NB_ROWS[b, u]
-                a += O0[i, t] * J[i, c] * RS[i]
-            A[t, j] = a * CS[c]
-        for j in range(n_a):
-            c = ACT[j]
-            a = 0.0
-            for u in range(NB_NR[b]):
-                i = NB_ROWS[b, u]
-                a += O0[i, t] * J[i, c] * RS[i]
-            B[t, j] = a * CS[c]
-    return sigma_n
-
-
-@njit(cache=True)
-def _jacobi_null_block(J, RS, CS, PAS, NB_ROWS, NB_COLS, NB_PIV, b, m, n, r, O0, col, svals, n_sv, W, V,
-                       Mo, s, order):
-    """Null vectors of block b of N by one-sided Jacobi on its transpose, oriented; returns the new n_sv."""
     for j in range(n):
-        c = PAS[NB_COLS[b, j]]
         for i in range(m):
-            rr = NB_ROWS[b, i]
-            W[j, i] = J[rr, c] * RS[rr] * CS[c]
-    _one_sided_jacobi(W, n, m, V, True, s)
-    _order_descending(s, m, order)
+            W[j, i] = Es[rows[b, i], cols[j]]
+    jacobi(W, n, m, V, s)
+    order_descending(s, m, order)
     for t in range(min(m, n)):
         svals[n_sv] = s[order[t]]
         n_sv += 1
     for t in range(m - r):
         for i in range(m):
-            O0[NB_ROWS[b, i], col + t] = V[i, order[r + t]]
+            O0[rows[b, i], col + t] = V[i, order[r + t]]
     if m - r > 0:
-        # orient: det([N_b[:, piv] | O_b]) > 0
         for i in range(m):
-            rr = NB_ROWS[b, i]
             for t in range(r):
-                c = PAS[NB_COLS[b, NB_PIV[b, t]]]
-                Mo[i, t] = J[rr, c] * RS[rr] * CS[c]
+                Mo[i, t] = Es[rows[b, i], cols[piv[b, t]]]
             for t in range(m - r):
                 Mo[i, r + t] = V[i, order[r + t]]
-        if _det_sign_small(Mo, m) < 0:
+        if det_sign(Mo, m) < 0:
             for i in range(m):
-                O0[NB_ROWS[b, i], col + m - r - 1] *= -1.0
+                O0[rows[b, i], col + m - r - 1] *= -1.0
     return n_sv
 
 
-@njit(cache=True)
-def _remove_redundant(J, RS, CS, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, order):
+@_jit
+def null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, col_block, Wm, vm, im):
+    """O0: the oriented null vectors of every block of the scaled N; returns the number of singular values in vm[1].
+
+    ``col_block[t]`` receives the block of column t of O0; ``im[0]`` and ``im[2]`` are scratch.
+    """
+    col = 0
+    n_sv = 0
+    cols = im[2]
+    svals = vm[1]
+    for b in range(NB_NR.shape[0]):
+        m, n, r = NB_NR[b], NB_NC[b], NB_RANK[b]
+        for t in range(m - r):
+            col_block[col + t] = b
+        for j in range(n):
+            cols[j] = PAS[NB_COLS[b, j]]
+        if n > 0 and leg_null_vector(Es, NB_ROWS, cols, b, m, n, r, O0, col, svals, n_sv):
+            n_sv += min(m, n)
+        elif n > 0:
+            n_sv = jacobi_null_block(Es, NB_ROWS, cols, NB_PIV, b, m, n, r, O0, col, svals, n_sv,
+                                     Wm[1], Wm[2], Wm[3], vm[0], im[0])
+        else:
+            for t in range(m):
+                O0[NB_ROWS[b, t], col + t] = 1.0
+        col += m - r
+    return n_sv
+
+
+@_jit
+def oriented_elimination(Es, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, RANK_N, N_RED,
+                         n_eq, O_REF, FLIP, O, A, B, Wm, vm, im):
+    """Oriented left null space O of the scaled N, A = O^T K, B = O^T M; returns sigma_N.
+
+    ``Es`` is the scaled E_k (n_rows, n_x). Outputs ``O`` (n_rows, k), ``A`` (k, n_op),
+    ``B`` (k, n_a), k = n_eq - rank N - n_red; rows of F outside every block of N (the
+    geometry's trivial rows) get zeros in O. Scratch: ``Wm`` (>= 6, MM, MM), ``vm`` (>= 2,
+    MV2) and ``im`` (>= 3, MV2).
+    """
+    n_rows = Es.shape[0]
+    k0 = n_eq - RANK_N
+    O0 = Wm[0]
+    for i in range(n_rows):
+        for t in range(max(k0, 1)):
+            O0[i, t] = 0.0
+    col_block = im[1]
+    n_sv = null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, col_block,
+                                Wm, vm, im)
+    if FLIP < 0 and k0 > 0:
+        # one global sign so that det([N_piv | O]) > 0 in X's own row and column order
+        for i in range(n_rows):
+            O0[i, k0 - 1] = -O0[i, k0 - 1]
+    sigma_n = math.inf if RANK_N == 0 else kth_largest(vm[1], n_sv, RANK_N)
+    k = k0 - N_RED
+    dense = N_RED > 0 and k0 > 0
+    if dense:
+        remove_redundant(Es, ACT, OPS, O0, k0, k, O_REF, O, Wm[4], Wm[5], Wm[1], vm[0], im[0])
+    else:
+        for i in range(n_rows):
+            for t in range(k):
+                O[i, t] = O0[i, t]
+    products(Es, ACT, OPS, O, k, A, B, NB_ROWS, NB_NR, col_block, dense)
+    return sigma_n
+
+
+@_jit
+def remove_redundant(Es, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, order):
     """O[:, :k] <- the k directions of O0 along which O0^T [M K] is largest, oriented against O_REF.
 
     The other k0 - k directions combine redundant equations: they annihilate M and K too.
     C, V2, D, s, order are scratch.
     """
-    n_eq = J.shape[0]
+    n_rows = Es.shape[0]
     n_a = ACT.shape[0]
     p = n_a + OPS.shape[0]
     for t in range(k0):
         for j in range(p):
             c = ACT[j] if j < n_a else OPS[j - n_a]
             a = 0.0
-            for i in range(n_eq):
-                a += O0[i, t] * J[i, c] * RS[i]
-            C[j, t] = a * CS[c]
-    _one_sided_jacobi(C, p, k0, V2, True, s)
-    _order_descending(s, k0, order)
-    for i in range(n_eq):
+            for i in range(n_rows):
+                a += O0[i, t] * Es[i, c]
+            C[j, t] = a
+    jacobi(C, p, k0, V2, s)
+    order_descending(s, k0, order)
+    for i in range(n_rows):
         for t in range(k):
             a = 0.0
             for u in range(k0):
@@ -617,69 +411,60 @@ def _remove_redundant(J, RS, CS, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, ord
         for t in range(k):
             for u in range(k):
                 a = 0.0
-                for i in range(n_eq):
+                for i in range(n_rows):
                     a += O[i, t] * O_REF[i, u]
                 D[t, u] = a
-        if _det_sign(D, k) < 0:
-            for i in range(n_eq):
+        if det_sign(D, k) < 0:
+            for i in range(n_rows):
                 O[i, k - 1] *= -1.0
 
 
-@njit(cache=True)
-def _dense_products(J, RS, CS, ACT, OPS, O, k, A, B):
-    """A = O^T K and B = O^T M (scaled) for a dense O[:, :k]."""
-    n_eq = J.shape[0]
+@_jit
+def products(Es, ACT, OPS, O, k, A, B, NB_ROWS, NB_NR, col_block, dense):
+    """A = O^T K and B = O^T M (scaled); unless ``dense``, column t of O lives on its N block's rows only."""
+    n_a = ACT.shape[0]
     for t in range(k):
-        for j in range(OPS.shape[0]):
+        b = col_block[t]
+        n = Es.shape[0] if dense else NB_NR[b]
+        for j in range(n_a + OPS.shape[0]):
+            c = ACT[j] if j < n_a else OPS[j - n_a]
             a = 0.0
-            c = OPS[j]
-            for i in range(n_eq):
-                a += O[i, t] * J[i, c] * RS[i]
-            A[t, j] = a * CS[c]
-        for j in range(ACT.shape[0]):
-            a = 0.0
-            c = ACT[j]
-            for i in range(n_eq):
-                a += O[i, t] * J[i, c] * RS[i]
-            B[t, j] = a * CS[c]
+            for u in range(n):
+                i = u if dense else NB_ROWS[b, u]
+                a += O[i, t] * Es[i, c]
+            if j < n_a:
+                B[t, j] = a
+            else:
+                A[t, j - n_a] = a
 
 
-@njit(cache=True)
-def ranked_singular_value(X, rank, W, s):
-    """The rank-th singular value of X (inf when rank is 0, 0 when X has fewer); W, s scratch."""
+@_jit
+def ranked_singular_value(X, rank, W, V, s):
+    """The rank-th singular value of X (inf when rank is 0, 0 when X has fewer); W, V, s scratch."""
     if rank <= 0:
         return math.inf
-    d = X.shape[0]
-    m = X.shape[1]
-    if m <= d:
-        for i in range(d):
-            for j in range(m):
-                W[i, j] = X[i, j]
-        dd, mm = d, m
-    else:
-        for i in range(d):
-            for j in range(m):
-                W[j, i] = X[i, j]
-        dd, mm = m, d
+    d, m = X.shape[0], X.shape[1]
+    transpose = m > d
+    dd, mm = (m, d) if transpose else (d, m)
     if mm < rank:
         return 0.0
-    if dd == 3 and mm == 3:
-        ok, s1, s2, s3 = singular_values_3x3(W)
-        if ok:
-            return s1 if rank == 1 else (s2 if rank == 2 else s3)
+    for i in range(d):
+        for j in range(m):
+            if transpose:
+                W[j, i] = X[i, j]
+            else:
+                W[i, j] = X[i, j]
     if dd == 2 and mm == 2:
-        s[0], s[1] = singular_values_2x2(W)
-        return s[rank - 1]
-    if mm == 1:
-        a = 0.0
-        for i in range(dd):
-            a += W[i, 0] * W[i, 0]
-        return math.sqrt(a)
-    _one_sided_jacobi(W, dd, mm, W, False, s)
-    return _kth_largest(s, mm, rank)
+        a, b, c, e = W[0, 0], W[0, 1], W[1, 0], W[1, 1]
+        p = math.sqrt((a + e) * (a + e) + (b - c) * (b - c))
+        q = math.sqrt((a - e) * (a - e) + (b + c) * (b + c))
+        s1 = 0.5 * (p + q)
+        return s1 if rank == 1 else (abs(a * e - b * c) / s1 if s1 > 0.0 else 0.0)
+    jacobi(W, dd, mm, V, s)
+    return kth_largest(s, mm, rank)
 
 
-@njit(cache=True)
+@_jit
 def square_det_sign(X, W):
     """Sign of det X where X is square and not empty, else 0; W scratch."""
     n = X.shape[0]
@@ -688,24 +473,23 @@ def square_det_sign(X, W):
     for i in range(n):
         for j in range(n):
             W[i, j] = X[i, j]
-    return _det_sign_small(W, n)
+    return det_sign(W, n)
 
 
-@njit(cache=True)
-def leg_signs(J, rows, nr, cols, nc, nb, sig, offset, W):
+@_jit
+def leg_signs(J, rows, nr, cols, nc, sig, offset, W):
     """Sign of det of each square leg block of the unknowns' Jacobian, at sig[offset + b]."""
-    for b in range(nb):
+    for b in range(nr.shape[0]):
         m = nr[b]
+        sig[offset + b] = 0
         if m == nc[b] and m > 0:
             for i in range(m):
                 for j in range(m):
                     W[i, j] = J[rows[b, i], cols[b, j]]
-            sig[offset + b] = _det_sign_small(W, m)
-        else:
-            sig[offset + b] = 0
+            sig[offset + b] = det_sign(W, m)
 
 
-@njit(cache=True)
+@_jit
 def limit_code(x, LO, HI, CONE_RX, CONE_RY, CONE_COS):
     """-1 when every limit holds; else the index of the first violated variable bound,
     or n_x + j for cone j."""

@@ -3,8 +3,9 @@
 Same algorithm as :func:`kinematics.kernels.numerics.oriented_elimination`, with
 numpy's SVD: O is oriented block by block (``det([N_piv | O_b]) > 0``), then by the
 global sign ``flip``, and, for an overconstrained model, against a reference basis.
-The generator evaluates it at the reference configuration to bake ``FLIP``, ``O_REF``
-and the reference signature into the generated module.
+Binding a geometry (:mod:`kinematics.kernels.binding`) evaluates it at the reference
+configuration for ``FLIP``, ``O_REF`` and the reference signature. ``J`` is E_k in the
+topology's rows (``st.n_rows``, zeros on the geometry's trivial rows).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def numpy_eliminate(st: KernelStructure, J: np.ndarray, O_ref: np.ndarray | None
         svals.extend(s)
         blocks.append((rows, _orient(Nb[:, list(piv)], U[:, r:])))
     k0 = st.n_eq - st.rank_N
-    O0 = np.zeros((st.n_eq, k0))
+    O0 = np.zeros((st.n_rows, k0))
     col = 0
     for rows, Ob in blocks:
         O0[np.ix_(rows, range(col, col + Ob.shape[1]))] = Ob
@@ -71,7 +72,8 @@ def orientation_flip(st: KernelStructure, J: np.ndarray) -> int:
                  for p in pv)
     if not O.shape[1] or st.n_redundant:
         return 1
-    Mo = np.hstack([Es[:, piv], O])
+    kept = list(st.kept)
+    Mo = np.hstack([Es[kept][:, piv], O[kept]])
     if Mo.shape[0] != Mo.shape[1]:
         return 1
     return -1 if np.linalg.det(Mo) < 0 else 1

@@ -1,91 +1,159 @@
-"""The runtime face of the compiled kernels: :class:`Kernels` and :func:`load_kernels`.
+"""The runtime face of the compiled kernels: :class:`Kernels` (one geometry) and :func:`load_kernels`.
 
 Fastest call for one state (the planner's validity check)::
 
     from kinematics import Robot, kernels as kn
-    k = Robot.load("3sps-paper").kernels             # generated/compiled once, disk-cached
+    k = Robot.load("3sps-paper").kernels             # compiled once per machine, disk-cached
     params = k.params(thresholds={"N": 1e-3, "A": 1e-3, "B": 1e-3})   # once
     x, info = k.new_outputs()                          # once; overwritten by every call
-    status = k.solve(x_op, guess, params, x, info, kn.IK)   # x_op (n_op,), guess (n_x,):
+    status = k.ik(x_op, guess, params, x, info)        # x_op (n_op,), guess (n_x,):
     # contiguous float64 arrays; guess = k.x_ref or the previous solution (continuation)
     valid = status == 0     # converged, working mode, joint limits, not near-singular
     sigma_N, sigma_A, sigma_B = info[kn.I_SIGMA_N], info[kn.I_SIGMA_A], info[kn.I_SIGMA_B]
+
+A :class:`Kernels` is the topology's compiled ``fj`` and the shared routines
+(:mod:`kinematics.kernels.routines`) bound to one geometry (:mod:`kinematics.kernels.binding`):
+building one for a new geometry compiles nothing.
 """
 from __future__ import annotations
 
 import math
+import threading
+from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
+from numba import types
 
 from ..analysis.mobility import analyze
 from ..analysis.singularity import DEFAULT_THRESHOLD
 from ..description.topology import ConstraintKind, JointKind, SerialLink
-from . import layout
-from .cache import CacheState, load_module
+from . import layout, routines
+from .binding import Binding, bind
+from .cache import CacheState, compiled_cfunc, compiled_entry, import_file, module_sha, prepare
+
+_F1, _F2, _F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
+_I1 = types.int64[::1]
+SIGNATURES = {
+    "solve": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1),
+    "solve_batch": (_F2, _F2, _F1, _F2, _F2, _I1, types.int64, _F1, _I1),
+    "evaluate": (_F1, _F1, _F2, _F1, _I1),
+    "evaluate_batch": (_F2, _F2, _F3, _F1, _I1),
+    "eliminate": (_F1, _F2, _F2, _F2, _F2, _F1, _I1),
+    "weld_traces": (_F1, _F1, _F1, _I1),
+}
+"""The one signature each shared entry point is compiled for (contiguous float64 / int64 arrays)."""
+
+
+def entry(name: str):
+    """The shared compiled entry point ``name`` of :mod:`kinematics.kernels.routines`, compiled (once, checked)."""
+    dispatcher = getattr(routines, name)
+    compiled_entry(dispatcher, SIGNATURES[name])
+    return dispatcher
+
+
+@dataclass
+class TopologyFunctions:
+    """A topology's cached files and its compiled ``fj`` and ``weld`` (kept alive: their addresses are used)."""
+
+    state: CacheState
+    fj: object
+    weld: object | None
+
+    @property
+    def addresses(self) -> tuple[int, int]:
+        """(address of fj, address of weld or 0)."""
+        return self.fj.address, (self.weld.address if self.weld is not None else 0)
+
+
+_functions: dict[tuple[str, str], TopologyFunctions] = {}
+_functions_lock = threading.Lock()
+
+
+def topology_functions(state: CacheState) -> TopologyFunctions:
+    """The compiled functions of the topology of ``state``, once per process."""
+    with _functions_lock:
+        found = _functions.get((state.key, str(state.directory)))
+        if found is None:
+            module = import_file(state.module_file)
+            sha = module_sha(state)
+            weld = compiled_cfunc(module.weld, "weld", sha) if hasattr(module, "weld") else None
+            found = TopologyFunctions(state, compiled_cfunc(module.fj, "fj", sha), weld)
+            _functions[(state.key, str(state.directory))] = found
+        return found
 
 
 class Kernels:
     """Compiled kernels of one robot. Build with :func:`load_kernels` (or ``robot.kernels``).
 
-    Compiled functions (numba dispatchers; they take preallocated outputs, the fastest way
-    to call them from Python, see :meth:`new_outputs`):
+    Calls (they take preallocated outputs, the fastest way to call them from Python, see
+    :meth:`new_outputs`; arrays are contiguous float64):
 
-    - ``solve(target, guess, params, x_out, info, mode) -> status`` with mode :data:`IK`
-      (target = X_op), :data:`FK` (target = q_a) or :data:`MEASURE` (checks at ``guess``);
-    - ``solve_batch(T, G, params, X_out, INFO, ST, mode)`` over rows (parallel);
-    - ``f_eval(x, f)``, ``fj_eval(x, f, J)``, ``fj_batch(X, F, E)``,
-      ``eliminate(x, Es, O, A, B) -> sigma_N``.
+    - :meth:`solve` ``(target, guess, params, x_out, info, mode) -> status`` with mode
+      :data:`IK` (target = X_op), :data:`FK` (target = q_a) or :data:`MEASURE` (checks at
+      ``guess``), and :meth:`ik`, :meth:`fk`, :meth:`measure`;
+    - :meth:`solve_batch` ``(T, G, params, X_out, INFO, ST, mode)`` over rows (parallel)
+      and :meth:`ik_batch`, :meth:`fk_batch`, :meth:`measure_batch`;
+    - :meth:`fj_eval` ``(x, f, J)``, :meth:`fj_batch`, :meth:`residual`, :meth:`jacobian`,
+      :meth:`eliminated`.
 
     ``status`` is 0 for a valid state, else a sum of :data:`S_NOT_CONVERGED`,
     :data:`S_WRONG_MODE`, :data:`S_LIMITS`, :data:`S_SINGULAR`, :data:`S_FALSE_ROOT`;
     ``info`` is laid out by the ``I_*`` constants and ``params`` by the ``P_*`` constants
-    of :mod:`kinematics.kernels.layout`. The methods :meth:`ik`, :meth:`fk`, :meth:`measure` and their
-    ``*_batch`` forms are thin Python wrappers around ``solve`` / ``solve_batch``.
+    of :mod:`kinematics.kernels.layout`. ``fj_eval`` and ``fj_batch`` write the rows of the
+    topology's F(X, p) (``n_rows``, the geometry's trivial rows as zeros).
     """
 
-    def __init__(self, module: ModuleType, structure_names: dict, state: CacheState) -> None:
-        self.module = module
+    def __init__(self, model, binding: Binding, state: CacheState) -> None:
+        self.model = model
+        self.binding = binding
         self.cache = state
-        self.key: str = module.KEY
-        self.n_x: int = module.N_X
-        self.n_eq: int = module.N_EQ
-        self.n_info: int = module.N_INFO
-        self.n_out: int = module.N_OUT
-        self.active = np.array(module.ACT)
-        self.passive = np.array(module.PAS)
-        self.operational = np.array(module.OPS)
-        self.x_ref = np.array(module.X_REF)
-        self.ref_signature = np.array(module.REF_SIG)
-        self.row_scale = np.array(module.RS)
-        self.col_scale = np.array(module.CS)
-        self.limit_names: tuple[str, ...] = structure_names["limits"]
-        self.signature_labels: tuple[str, ...] = structure_names["signature"]
-        self.weld_labels: tuple[str, ...] = structure_names["welds"]
-        self.solve = module.solve
-        self.solve_batch = module.solve_batch
-        self.fj_batch = module.fj_batch
-        self.f_eval = module.f_eval
-        self.fj_eval = module.fj_eval
-        self.eliminate = module.eliminate
+        self.key: str = state.key
+        st = binding.structure
+        self.gf, self.gi = binding.gf, binding.gi
+        self.n_x: int = st.n_x
+        self.n_eq: int = st.n_eq
+        self.n_rows: int = st.n_rows
+        self.n_info: int = binding.n_info
+        self.n_out: int = st.n_out
+        self.kept = np.array(st.kept, dtype=np.int64)
+        self.active = np.array(st.active, dtype=np.int64)
+        self.passive = np.array(st.passive, dtype=np.int64)
+        self.operational = np.array(st.operational, dtype=np.int64)
+        self.x_ref = np.array(st.x_ref)
+        self.ref_signature = binding.ref_signature.copy()
+        self.row_scale = np.array(st.row_scale)[self.kept]
+        self.col_scale = np.array(st.col_scale)
+        self.limit_names: tuple[str, ...] = _limit_names(model, st)
+        self.signature_labels: tuple[str, ...] = _signature_labels(model, st)
+        self.weld_labels: tuple[str, ...] = tuple(
+            c.label for c in model.mechanism.constraints if c.kind is ConstraintKind.LINK)
+        self._solve = entry("solve")
         self.default_params = self.params()
         self._no_target = np.empty(0)
         self._no_targets = np.empty((1, 0))
 
     # -- single states and batches -----------------------------------------------------
+    def solve(self, target, guess, params, x_out, info, mode) -> int:
+        """One state: mode :data:`IK`, :data:`FK` or :data:`MEASURE` (see the class docstring)."""
+        return self._solve(target, guess, params, x_out, info, mode, self.gf, self.gi)
+
     def ik(self, x_op, guess, params, x_out, info) -> int:
         """Inverse kinematics: ``solve(x_op, guess, params, x_out, info, IK)``."""
-        return self.solve(x_op, guess, params, x_out, info, layout.IK)
+        return self._solve(x_op, guess, params, x_out, info, layout.IK, self.gf, self.gi)
 
     def fk(self, q_a, guess, params, x_out, info) -> int:
         """Forward kinematics: ``solve(q_a, guess, params, x_out, info, FK)``."""
-        return self.solve(q_a, guess, params, x_out, info, layout.FK)
+        return self._solve(q_a, guess, params, x_out, info, layout.FK, self.gf, self.gi)
 
     def measure(self, x, params, info) -> int:
         """Residual, measures, working mode and limits at ``x`` (n_x,) into ``info``."""
-        return self.solve(self._no_target, np.ascontiguousarray(x, dtype=float), params,
-                          np.empty(self.n_x), info, layout.MEASURE)
+        return self._solve(self._no_target, np.ascontiguousarray(x, dtype=float), params,
+                           np.empty(self.n_x), info, layout.MEASURE, self.gf, self.gi)
+
+    def solve_batch(self, T, G, params, X_out, INFO, ST, mode) -> None:
+        """:meth:`solve` over rows: T (n, n_target), G (1 or n, n_x), X_out (n, n_x), INFO (n, n_info), ST (n,)."""
+        entry("solve_batch")(T, G, params, X_out, INFO, ST, mode, self.gf, self.gi)
 
     def ik_batch(self, X_op, G, params, X_out, INFO, ST) -> None:
         """IK of every row of X_op (n, n_op) from G (1 or n, n_x) into X_out, INFO, ST (n,)."""
@@ -97,8 +165,16 @@ class Kernels:
 
     def measure_batch(self, X, params, INFO, ST) -> None:
         """Checks at every row of X (n, n_x)."""
-        self.solve_batch(self._no_targets, np.ascontiguousarray(X, dtype=float), params,
-                         np.empty_like(X, dtype=float), INFO, ST, layout.MEASURE)
+        X = np.ascontiguousarray(X, dtype=float)
+        self.solve_batch(self._no_targets, X, params, np.empty_like(X), INFO, ST, layout.MEASURE)
+
+    def fj_eval(self, x, f, J) -> None:
+        """F (n_rows,) and the non-zero entries of E_k (n_rows, n_x) at x into f, J (the topology's rows)."""
+        entry("evaluate")(x, f, J, self.gf, self.gi)
+
+    def fj_batch(self, X, F, E) -> None:
+        """F (n, n_rows) and E_k (n, n_rows, n_x) at the rows of X (n, n_x)."""
+        entry("evaluate_batch")(X, F, E, self.gf, self.gi)
 
     # -- helpers -----------------------------------------------------------------------
     @staticmethod
@@ -125,27 +201,28 @@ class Kernels:
             return np.empty(self.n_x), np.empty(self.n_info)
         return np.empty((n, self.n_x)), np.empty((n, self.n_info))
 
+    def _evaluated(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        f = np.empty(self.n_rows)
+        J = np.zeros((self.n_rows, self.n_x))
+        self.fj_eval(np.ascontiguousarray(x, dtype=float), f, J)
+        return f, J
+
     def residual(self, x: np.ndarray) -> np.ndarray:
         """F(x), (n_eq,)."""
-        f = np.empty(self.n_eq)
-        self.f_eval(np.ascontiguousarray(x, dtype=float), f)
-        return f
+        return self._evaluated(x)[0][self.kept]
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """E_k(x), (n_eq, n_x)."""
-        f = np.empty(self.n_eq)
-        J = np.zeros((self.n_eq, self.n_x))
-        self.fj_eval(np.ascontiguousarray(x, dtype=float), f, J)
-        return J
+        return self._evaluated(x)[1][self.kept]
 
     def eliminated(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
         """(Es, O, A, B, sigma_N) at x: scaled E_k (n_eq, n_x), O (n_eq, k), A (k, n_op), B (k, n_a)."""
-        Es = np.empty((self.n_eq, self.n_x))
-        O = np.empty((self.n_eq, max(self.n_out, 1)))
+        Es = np.empty((self.n_rows, self.n_x))
+        O = np.empty((self.n_rows, max(self.n_out, 1)))
         A = np.empty((self.n_out, len(self.operational)))
         B = np.empty((self.n_out, len(self.active)))
-        sn = self.eliminate(np.ascontiguousarray(x, dtype=float), Es, O, A, B)
-        return Es, O[:, : self.n_out], A, B, float(sn)
+        sn = entry("eliminate")(np.ascontiguousarray(x, dtype=float), Es, O, A, B, self.gf, self.gi)
+        return Es[self.kept], O[self.kept, : self.n_out], A, B, float(sn)
 
     def limit_name(self, code: int) -> str:
         """Description of the limit with code ``code`` (info[I_LIMIT])."""
@@ -156,12 +233,12 @@ class Kernels:
         name = self.limit_name(code)
         if code < self.n_x:
             return f"{name}, value {x[code]:.6g}"
-        j = code - self.n_x
-        c = math.cos(x[self.module.CONE_RX[j]]) * math.cos(x[self.module.CONE_RY[j]])
+        rx, ry, _ = self.binding.structure.cones[code - self.n_x]
+        c = math.cos(x[rx]) * math.cos(x[ry])
         return f"{name}, tilt {math.degrees(math.acos(max(-1.0, min(1.0, c)))):.4g} deg"
 
     def warm_up(self, batch: bool = False) -> None:
-        """Load (or compile) the single-state kernels once, and the batch one if asked."""
+        """Load (or compile) the single-state kernels once, and the batch ones if asked."""
         x, info = self.new_outputs()
         p = self.default_params
         self.ik(self.x_ref[self.operational], self.x_ref, p, x, info)
@@ -171,43 +248,36 @@ class Kernels:
             X, INFO = self.new_outputs(1)
             self.ik_batch(self.x_ref[None, self.operational], self.x_ref[None, :], p, X, INFO,
                           np.empty(1, dtype=np.int64))
+            self.fj_batch(self.x_ref[None, :], np.empty((1, self.n_rows)), np.zeros((1, self.n_rows, self.n_x)))
 
 
-def load_kernels(model, analysis=None, *, cache_dir: str | Path | None = None) -> Kernels:
-    """Compiled kernels of ``model`` (a SymbolicModel), from the disk cache or freshly generated.
+def load_kernels(model, analysis=None, *, state: CacheState | None = None,
+                 cache_dir: str | Path | None = None) -> Kernels:
+    """Compiled kernels of ``model`` (a :class:`~kinematics.model.bound.BoundModel`) bound to its geometry.
 
     Args:
-        model: the symbolic model.
+        model: the bound model.
         analysis: its :class:`~kinematics.analysis.mobility.ModelAnalysis`, or a callable
-            returning it (only called when the kernels must be generated); default:
-            analyze(model).
+            returning it; default: analyze(model).
+        state: the topology's cache state (default: :func:`~kinematics.kernels.cache.prepare`).
         cache_dir: directory holding one sub-directory per key (default
             :func:`~kinematics.kernels.cache.cache_root`).
     """
+    if state is None:
+        state = prepare(model.mechanism, None if cache_dir is None else Path(cache_dir))
     if analysis is None:
-        def analysis_fn():
-            return analyze(model)
+        analysis = analyze(model)
     elif callable(analysis):
-        analysis_fn = analysis
-    else:
-        def analysis_fn():
-            return analysis
-    module, state = load_module(model, analysis_fn, None if cache_dir is None else Path(cache_dir))
-    return Kernels(module, _names(model, module), state)
+        analysis = analysis()
+    fj, weld = topology_functions(state).addresses
+    return Kernels(model, bind(model, analysis, fj, weld), state)
 
 
-def _names(model, module: ModuleType) -> dict:
-    """Limit, signature and weld descriptions (cheap: no numerics)."""
-    welds = tuple(c.label for c in model.mechanism.constraints if c.kind is ConstraintKind.LINK)
-    return {"limits": _limit_names(model, module), "signature": _signature_labels(model, module),
-            "welds": welds}
-
-
-def _limit_names(model, module: ModuleType) -> tuple[str, ...]:
+def _limit_names(model, st) -> tuple[str, ...]:
     """One description per limit code: each variable (with its bounds when it has any), then each cone."""
     labels = [f"{v.label} ({v.name})" for v in model.variables]
     limits = list(labels)
-    lo, hi = np.array(module.LO), np.array(module.HI)
+    lo, hi = np.array(st.lower), np.array(st.upper)
     for link in model.mechanism.links:
         if not isinstance(link, SerialLink):
             continue
@@ -226,13 +296,12 @@ def _limit_names(model, module: ModuleType) -> tuple[str, ...]:
     return tuple(limits)
 
 
-def _signature_labels(model, module: ModuleType) -> tuple[str, ...]:
+def _signature_labels(model, st) -> tuple[str, ...]:
     """What each entry of the working-mode signature is the sign of."""
-    rows = np.array(module.IK_ROWS)
-    nr = np.array(module.IK_NR)
     sig = ["det A", "det B"]
-    for b in range(int(module.IK_NB)):
-        cons = sorted({model.equations[int(r)].constraint for r in rows[b, : nr[b]]})
+    constraints = model.mechanism.constraints
+    for rows, _ in st.ik_blocks:
+        cons = sorted({constraints[model.table.rows[r][0]].label for r in rows})
         sig.append(f"det of the leg block of {', '.join(cons)}")
     return tuple(sig)
 

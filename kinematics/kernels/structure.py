@@ -1,9 +1,10 @@
-"""Structure of a model baked into its kernel module: sparsity, blocks, generic ranks, limits.
+"""Structure of one geometry bound to the shared kernels: sparsity, blocks, generic ranks, limits.
 
-Computed once at generation time (plain Python and numpy): the bipartite components of
-E_k that make the inverse kinematics block diagonal (one block per leg), the blocks of N
-with their generic ranks and pivot columns at the reference, the scaling D_r, D_c, and
-the joint limits as bounds and cones.
+Computed once per geometry (plain Python and numpy, a millisecond): the bipartite
+components of E_k that make the inverse kinematics block diagonal (one block per leg),
+the blocks of N with their generic ranks and pivot columns at the reference, the scaling
+D_r, D_c, and the joint limits as bounds and cones. Rows are those of the topology's
+F(X, p) (``n_rows``): the geometry's trivial rows belong to no block.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from ..analysis.mobility import RANK_RTOL
 from ..description.topology import JointKind, SerialLink
 
 
-def _components(pattern: list[set[int]], rows: range, unknowns: list[int]) -> list[tuple[list[int], list[int]]]:
+def _components(pattern: list[set[int]], rows, unknowns: list[int]) -> list[tuple[list[int], list[int]]]:
     """Connected components of the bipartite graph equations <-> unknown columns.
 
     ``pattern[i]`` holds the columns where row i of E_k is not identically zero. Rows
@@ -76,10 +77,13 @@ def _pivots(X: np.ndarray, rank: int) -> list[int]:
 
 @dataclass(frozen=True)
 class KernelStructure:
-    """Sparsity, blocks, scaling, limits and generic ranks baked into a kernel module."""
+    """Sparsity, blocks, scaling, limits and generic ranks of one geometry, in the topology's rows."""
 
     n_x: int
-    n_eq: int
+    n_rows: int
+    """Rows of the topology's F(X, p)."""
+    kept: tuple[int, ...]
+    """The rows of this geometry's F (the others vanish identically)."""
     active: tuple[int, ...]
     passive: tuple[int, ...]
     operational: tuple[int, ...]
@@ -110,31 +114,54 @@ class KernelStructure:
     """Assembled reference configuration (the working mode)."""
 
     @property
+    def n_eq(self) -> int:
+        """Rows of this geometry's F."""
+        return len(self.kept)
+
+    @property
+    def trivial(self) -> tuple[int, ...]:
+        """Rows of the topology's F that vanish for this geometry."""
+        kept = set(self.kept)
+        return tuple(r for r in range(self.n_rows) if r not in kept)
+
+    @property
     def n_out(self) -> int:
         """Rows of A and B."""
         return self.n_eq - self.rank_N - self.n_redundant
 
+    def full_rows(self, J: np.ndarray) -> np.ndarray:
+        """A (n_eq, ...) array of this geometry's rows as (n_rows, ...), zeros on the trivial rows."""
+        out = np.zeros((self.n_rows, *J.shape[1:]))
+        out[list(self.kept)] = J
+        return out
+
 
 def build_structure(model, analysis) -> KernelStructure:
-    """Blocks, generic ranks and limits of ``model`` at the reference of ``analysis``."""
-    n_x, n_eq = model.n_variables, model.n_equations
+    """Blocks, generic ranks and limits of ``model`` (a BoundModel) at the reference of ``analysis``."""
+    n_x, n_rows = model.n_variables, model.table.n_rows
+    kept = model.kept_rows
     L = model.mechanism.length_scale()
-    rs, cs = model.row_scale(L), model.column_scale(L)
-    Ek = model.Ek
-    pattern = [{j for j in range(n_x) if Ek[i, j] != 0} for i in range(n_eq)]
+    rs = np.ones(n_rows)
+    for k, r in enumerate(kept):
+        rs[r] = model.row_scale(L)[k]
+    cs = model.column_scale(L)
+    pattern: list[set[int]] = [set() for _ in range(n_rows)]
+    for k, r in enumerate(kept):
+        pattern[r] = set(model.pattern[k])
     act, pas, ops = list(model.active), list(model.passive), list(model.operational)
-    rows = range(n_eq)
-    ik_blocks = _components(pattern, rows, sorted(act + pas))
-    fk_blocks = _components(pattern, rows, sorted(pas + ops))
+    ik_blocks = _components(pattern, kept, sorted(act + pas))
+    fk_blocks = _components(pattern, kept, sorted(pas + ops))
     x_ref = np.asarray(analysis.x, dtype=float)
-    Es = model.jacobian_numeric(x_ref) * rs[:, None] * cs[None, :]
+    J = np.zeros((n_rows, n_x))
+    J[list(kept)] = model.jacobian_numeric(x_ref)
+    Es = J * rs[:, None] * cs[None, :]
     rank_N = analysis.expected_ranks["N"]
-    n_blocks, ranks, pivots = _passive_blocks(pattern, Es, pas, rank_N)
+    n_blocks, ranks, pivots = _passive_blocks(pattern, Es, kept, pas, rank_N)
     lower, upper, cones = _joint_limits(model)
     return KernelStructure(
-        n_x=n_x, n_eq=n_eq, active=tuple(act), passive=tuple(pas), operational=tuple(ops),
-        row_scale=tuple(float(v) for v in rs), col_scale=tuple(float(v) for v in cs), length=float(L),
-        pattern=tuple(tuple(sorted(p)) for p in pattern),
+        n_x=n_x, n_rows=n_rows, kept=tuple(kept), active=tuple(act), passive=tuple(pas),
+        operational=tuple(ops), row_scale=tuple(float(v) for v in rs), col_scale=tuple(float(v) for v in cs),
+        length=float(L), pattern=tuple(tuple(sorted(p)) for p in pattern),
         ik_blocks=tuple((tuple(r), tuple(c)) for r, c in ik_blocks),
         fk_blocks=tuple((tuple(r), tuple(c)) for r, c in fk_blocks),
         n_blocks=tuple(n_blocks), n_block_ranks=tuple(ranks), n_block_pivots=tuple(pivots),
@@ -146,12 +173,11 @@ def build_structure(model, analysis) -> KernelStructure:
     )
 
 
-def _passive_blocks(pattern: list[set[int]], Es: np.ndarray, pas: list[int], rank_N: int):
+def _passive_blocks(pattern: list[set[int]], Es: np.ndarray, kept, pas: list[int], rank_N: int):
     """Blocks of N (rows, passive-local columns), their ranks and pivots at the scaled reference Es."""
-    n_eq = Es.shape[0]
     local = {c: k for k, c in enumerate(pas)}
     n_blocks, ranks, pivots = [], [], []
-    for r, c in _components(pattern, range(n_eq), pas):
+    for r, c in _components(pattern, kept, pas):
         sub = Es[np.ix_(r, c)] if c else np.zeros((len(r), 0))
         rk = _rank(sub, RANK_RTOL)
         n_blocks.append((tuple(r), tuple(local[j] for j in c)))
@@ -159,8 +185,8 @@ def _passive_blocks(pattern: list[set[int]], Es: np.ndarray, pas: list[int], ran
         pivots.append(tuple(_pivots(sub, rk)))
     if sum(ranks) != rank_N:
         # Blocks do not reveal the generic rank at the reference: one dense block.
-        sub = Es[:, pas]
-        n_blocks = [(tuple(range(n_eq)), tuple(range(len(pas))))]
+        sub = Es[np.ix_(list(kept), pas)]
+        n_blocks = [(tuple(kept), tuple(range(len(pas))))]
         ranks = [rank_N]
         pivots = [tuple(_pivots(sub, rank_N))]
     return n_blocks, ranks, pivots

@@ -8,13 +8,11 @@ columns (eq. 11). Variables appearing in no equation are *idle* and kept out of 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
 
 from ..description.topology import (
-    LENGTH_COMPONENTS,
     ConstraintKind,
     JointKind,
     Mechanism,
@@ -22,55 +20,19 @@ from ..description.topology import (
     Placement,
     SerialLink,
     VariableKind,
+    snap,
 )
 from ..rotations import sym_homogeneous, sym_rot
+from .variables import Equation, Row, Variable, variable_kind
 
-
-@dataclass(frozen=True)
-class Variable:
-    """One entry of X."""
-
-    index: int
-    """Position in X."""
-    name: str
-    """Paper-style symbol name: x0, x1, ..."""
-    label: str
-    """"link.component", e.g. "leg1_s.rx"."""
-    link: str
-    """Link the variable belongs to."""
-    component: str
-    """rx, ry, rz (angles [rad]) or x, y, z (lengths)."""
-    kind: VariableKind
-    """Active, passive, operational or idle."""
-
-    @property
-    def is_length(self) -> bool:
-        """True for translations (length unit), False for angles (rad)."""
-        return self.component in LENGTH_COMPONENTS
-
-
-@dataclass(frozen=True)
-class Equation:
-    """One row of F."""
-
-    index: int
-    """Position in F."""
-    expr: sp.Expr
-    """Left-hand side of ``expr = 0``."""
-    constraint: str
-    """Label of the constraint that produced it."""
-    component: str
-    """Which component of the constraint (x, y, z; rx, ry, rz for orientations)."""
-    is_length: bool
-    """True when the equation is a distance (length unit), False when dimensionless."""
+__all__ = ["Equation", "Row", "SymbolicModel", "Variable", "is_identically_zero", "joint_motion",
+           "placement_matrix"]
 
 
 def _num(v: float) -> sp.Expr:
     """A placement number as sympy: integers stay exact, round-off near integers removed."""
-    r = round(v)
-    if abs(v - r) < 1e-12:
-        return sp.Integer(r)
-    return sp.Float(v)
+    v = snap(float(v))
+    return sp.Integer(int(v)) if v == int(v) else sp.Float(v)
 
 
 def placement_matrix(p: Placement) -> sp.Matrix:
@@ -79,7 +41,8 @@ def placement_matrix(p: Placement) -> sp.Matrix:
     return sp.Matrix(4, 4, [_num(float(v)) for v in M.ravel()])
 
 
-def _joint_motion(kind: JointKind, q: list[sp.Symbol]) -> sp.Matrix:
+def joint_motion(kind: JointKind, q: list[sp.Symbol]) -> sp.Matrix:
+    """The 4x4 motion of a joint of ``kind`` with variables ``q`` (R: Rz, P: Tz, U: Rx Ry, S: Rx Ry Rz)."""
     if kind is JointKind.R:
         return sym_homogeneous(sym_rot("z", q[0]))
     if kind is JointKind.P:
@@ -147,6 +110,17 @@ class SymbolicModel:
         return self._indices(VariableKind.IDLE)
 
     @property
+    def rows(self) -> tuple[Row, ...]:
+        """The rows of F without their expressions."""
+        return tuple(eq.row for eq in self.equations)
+
+    @functools.cached_property
+    def pattern(self) -> tuple[tuple[int, ...], ...]:
+        """Per row of F, the columns of E_k that are not identically zero."""
+        return tuple(tuple(j for j in range(self.n_variables) if self.Ek[i, j] != 0)
+                     for i in range(self.n_equations))
+
+    @property
     def n_variables(self) -> int:
         """dim X."""
         return len(self.variables)
@@ -202,15 +176,7 @@ class SymbolicModel:
     # -- construction ------------------------------------------------------------------
     def _classify(self, index: int, label: str, used: set[sp.Symbol]) -> Variable:
         link_name, comp = label.rsplit(".", 1)
-        link = self.mechanism.link(link_name)
-        if isinstance(link, SerialLink) and comp in link.joint.active:
-            kind = VariableKind.ACTIVE
-        elif isinstance(link, MobileLink) and comp in link.operational:
-            kind = VariableKind.OPERATIONAL
-        elif self.symbols[index] not in used:
-            kind = VariableKind.IDLE
-        else:
-            kind = VariableKind.PASSIVE
+        kind = variable_kind(self.mechanism, label, self.symbols[index] not in used)
         return Variable(index, self.symbols[index].name, label, link_name, comp, kind)
 
     def _transform(self, name: str) -> sp.Matrix:
@@ -222,7 +188,7 @@ class SymbolicModel:
             T = self._transform(link.father)
             if not link.placement.is_identity:
                 T = T * placement_matrix(link.placement)
-            T = T * _joint_motion(link.joint.kind, q)
+            T = T * joint_motion(link.joint.kind, q)
         else:
             v = {c: self._by_label.get(f"{name}.{c}", sp.Integer(0)) for c in ("rx", "ry", "rz", "x", "y", "z")}
             R = sp.eye(3)
@@ -258,7 +224,7 @@ class SymbolicModel:
         kept: list[Equation] = []
         trivial: list[tuple[str, str]] = []
         for expr, label, comp, is_len in rows:
-            if _identically_zero(expr, self.symbols):
+            if is_identically_zero(expr):
                 trivial.append((label, comp))
             else:
                 kept.append(Equation(len(kept), expr, label, comp, is_len))
@@ -275,7 +241,7 @@ class SymbolicModel:
         return rf"F(\mathbf{{X}}) = \begin{{pmatrix}} {body} \end{{pmatrix}} = 0"
 
 
-def _identically_zero(expr: sp.Expr, symbols: tuple[sp.Symbol, ...]) -> bool:
+def is_identically_zero(expr: sp.Expr) -> bool:
     """True when ``expr`` is 0 for every X: literal zero, or zero at random points and simplifiable to 0."""
     if expr == 0:
         return True

@@ -146,7 +146,7 @@ def _labels(robot, idx) -> list[str]:
 def _worst_equations(robot, x: np.ndarray, n: int = 3) -> str:
     r = robot.kernels.residual(x)
     worst = np.argsort(-np.abs(r))[:n]
-    eqs = robot.model.equations
+    eqs = robot.model.rows
     return ", ".join(f"F[{i}] ({eqs[i].constraint}.{eqs[i].component}) = {r[i]:.3g}" for i in worst)
 
 

@@ -1,0 +1,228 @@
+"""The model of one geometry: a topology's parametric model with the numbers of one mechanism bound.
+
+:class:`BoundModel` has the interface of :class:`~kinematics.model.symbolic.SymbolicModel`
+(variables, rows of F, E_k, its blocks, numeric F and E_k, link transforms, scaling) and is
+cheap to build: its numbers come from the topology's numeric twin (plain Python generated
+from the parametric model, :mod:`kinematics.kernels.generator`) evaluated with this
+geometry's vector p. What depends on the numbers is found numerically, per geometry, at
+seeded random configurations: the rows of F that vanish for this geometry (a planar
+robot's out-of-plane rows), the sparsity of E_k and the *idle* variables (in no equation,
+e.g. the spin of a leg whose end point lies on its axis). The symbolic expressions
+(``F``, ``Ek``, ``equations``, ``latex()``) are those of the numeric view, the
+:class:`SymbolicModel` of the same mechanism, built on first use only.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ..description.topology import ConstraintKind, Mechanism, VariableKind
+from .variables import Row, Variable, make_variables
+
+SAMPLES = 3
+"""Seeded random configurations at which vanishing rows and columns are found."""
+ZERO_RTOL = 1e-13
+"""An entry counts as zero at a sample when below ZERO_RTOL times the largest entry (and 1)."""
+
+
+class BoundModel:
+    """The model of ``mechanism``: its topology's model ``table`` evaluated by ``twin`` at its geometry.
+
+    Args:
+        mechanism: the mechanism (its topology must be the table's).
+        table: the topology's :class:`~kinematics.model.parametric.ModelTable`.
+        twin: the topology's numeric twin (``residual``, ``jacobian_values``,
+            ``transforms``, ``weld_traces`` of lists x and p; ``J_ROWS``, ``J_COLS``).
+    """
+
+    def __init__(self, mechanism: Mechanism, table, twin) -> None:
+        self.mechanism = mechanism
+        self.table = table
+        self.twin = twin
+        self.p = mechanism.geometry_vector()
+        self._p = self.p.tolist()
+        if self.p.shape != (table.n_p,) or len(mechanism.variable_labels()) != table.n_x:
+            raise ValueError(f"mechanism {mechanism.name!r} does not have the table's topology")
+        self._flat = np.asarray(twin.J_ROWS, dtype=np.int64) * table.n_x + np.asarray(twin.J_COLS, dtype=np.int64)
+        kept, pattern = self._vanishing()
+        self.kept_rows: tuple[int, ...] = kept
+        """Rows of the topology's F(X, p) that this geometry keeps (the others vanish identically)."""
+        self.pattern: tuple[tuple[int, ...], ...] = pattern
+        """Per row of F, the columns of E_k that are not zero for this geometry."""
+        used = set().union(*map(set, pattern)) if pattern else set()
+        self.variables: tuple[Variable, ...] = make_variables(
+            mechanism, {i for i in range(table.n_x) if i not in used})
+        self.rows: tuple[Row, ...] = tuple(
+            Row(k, mechanism.constraints[table.rows[r][0]].label, table.rows[r][1], table.rows[r][2])
+            for k, r in enumerate(kept))
+        self.trivial_equations = self._trivial()
+        self._kept = np.asarray(kept, dtype=np.int64)
+
+    # -- per-geometry structure ----------------------------------------------------------
+    def _samples(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(F, E_k) of the topology at SAMPLES seeded random configurations."""
+        rng = np.random.default_rng(0)
+        out = []
+        for _ in range(SAMPLES):
+            x = rng.uniform(-2.0, 2.0, self.table.n_x)
+            out.append((np.asarray(self.twin.residual(x.tolist(), self._p), dtype=float), self._jacobian_all(x)))
+        return out
+
+    def _vanishing(self) -> tuple[tuple[int, ...], tuple[tuple[int, ...], ...]]:
+        """The rows of F that do not vanish identically for this geometry, and E_k's pattern on them."""
+        samples = self._samples()
+        scale = max([1.0] + [float(np.max(np.abs(E), initial=0.0)) for _, E in samples]
+                    + [float(np.max(np.abs(F), initial=0.0)) for F, _ in samples])
+        tol = ZERO_RTOL * scale
+        nonzero = np.zeros((self.table.n_rows, self.table.n_x), dtype=bool)
+        value = np.zeros(self.table.n_rows, dtype=bool)
+        for F, E in samples:
+            nonzero |= np.abs(E) > tol
+            value |= np.abs(F) > tol
+        kept = tuple(int(r) for r in range(self.table.n_rows) if value[r] or nonzero[r].any())
+        return kept, tuple(tuple(int(j) for j in np.flatnonzero(nonzero[r])) for r in kept)
+
+    def _trivial(self) -> tuple[tuple[str, str], ...]:
+        """(constraint label, component) of every row of the constraints that this geometry drops."""
+        kept = {(self.table.rows[r][0], self.table.rows[r][1]) for r in self.kept_rows}
+        out = []
+        for j, c in enumerate(self.mechanism.constraints):
+            comps = ("x", "y", "z", "rx", "ry", "rz") if c.kind is ConstraintKind.LINK else ("x", "y", "z")
+            out += [(c.label, comp) for comp in comps if (j, comp) not in kept]
+        return tuple(out)
+
+    # -- structure -----------------------------------------------------------------------
+    def _indices(self, kind: VariableKind) -> tuple[int, ...]:
+        return tuple(v.index for v in self.variables if v.kind is kind)
+
+    @functools.cached_property
+    def active(self) -> tuple[int, ...]:
+        """Indices of q_a in X."""
+        return self._indices(VariableKind.ACTIVE)
+
+    @functools.cached_property
+    def passive(self) -> tuple[int, ...]:
+        """Indices of q_p in X (idle variables excluded)."""
+        return self._indices(VariableKind.PASSIVE)
+
+    @functools.cached_property
+    def operational(self) -> tuple[int, ...]:
+        """Indices of X_op in X."""
+        return self._indices(VariableKind.OPERATIONAL)
+
+    @functools.cached_property
+    def idle(self) -> tuple[int, ...]:
+        """Indices of variables that appear in no equation of this geometry."""
+        return self._indices(VariableKind.IDLE)
+
+    @property
+    def n_variables(self) -> int:
+        """dim X."""
+        return len(self.variables)
+
+    @property
+    def n_equations(self) -> int:
+        """Rows of F."""
+        return len(self.rows)
+
+    def variable(self, label_or_name: str) -> Variable:
+        """Look a variable up by label ("leg1_p.z") or name ("x3")."""
+        for v in self.variables:
+            if label_or_name in (v.label, v.name):
+                return v
+        raise KeyError(label_or_name)
+
+    def row_scale(self, length: float) -> np.ndarray:
+        """Diagonal of the row scaling making E_k dimensionless: 1/L on length rows, (n_eq,)."""
+        return np.array([1.0 / length if r.is_length else 1.0 for r in self.rows])
+
+    def column_scale(self, length: float) -> np.ndarray:
+        """Diagonal of the column scaling: L on length variables, 1 on angles, (n_x,)."""
+        return np.array([length if v.is_length else 1.0 for v in self.variables])
+
+    def reference_vector(self) -> np.ndarray:
+        """The mechanism's reference configuration as a vector X, (n_x,)."""
+        x = np.zeros(self.n_variables)
+        for label, value in self.mechanism.reference:
+            x[self.variable(label).index] = value
+        return x
+
+    # -- numeric evaluation (the numeric twin; the compiled kernels are kinematics.kernels) --
+    def _jacobian_all(self, x: np.ndarray) -> np.ndarray:
+        J = np.zeros(self.table.n_rows * self.table.n_x)
+        J[self._flat] = self.twin.jacobian_values(np.asarray(x, dtype=float).tolist(), self._p)
+        return J.reshape(self.table.n_rows, self.table.n_x)
+
+    def f_numeric(self, x: np.ndarray) -> np.ndarray:
+        """F at X = x, (n_eq,)."""
+        return np.asarray(self.twin.residual(np.asarray(x, dtype=float).tolist(), self._p))[self._kept]
+
+    def jacobian_numeric(self, x: np.ndarray) -> np.ndarray:
+        """E_k at X = x, (n_eq, n_x)."""
+        return self._jacobian_all(x)[self._kept]
+
+    def transforms_numeric(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Every link's ``T_base_link`` at X = x: dict name -> (4, 4)."""
+        values = np.asarray(self.twin.transforms(np.asarray(x, dtype=float).tolist(), self._p))
+        T = np.zeros((len(self.mechanism.link_names), 4, 4))
+        T[:, :3, :] = values.reshape(-1, 3, 4)
+        T[:, 3, 3] = 1.0
+        return dict(zip(self.mechanism.link_names, T, strict=True))
+
+    # -- the symbolic view ---------------------------------------------------------------
+    @functools.cached_property
+    def view(self):
+        """The :class:`~kinematics.model.symbolic.SymbolicModel` of this mechanism (its numbers substituted)."""
+        from .symbolic import SymbolicModel
+
+        return SymbolicModel(self.mechanism)
+
+    @property
+    def symbols(self):
+        """The sympy symbols x0, x1, ... of X."""
+        return self.view.symbols
+
+    @property
+    def equations(self):
+        """The rows of F with their expressions (the symbolic view)."""
+        return self.view.equations
+
+    @property
+    def F(self):  # noqa: N802 - the paper's name
+        """F, sympy column matrix (n_eq, 1) (the symbolic view)."""
+        return self.view.F
+
+    @property
+    def Ek(self):  # noqa: N802
+        """E_k = dF/dX, sympy (n_eq, n_x) (the symbolic view)."""
+        return self.view.Ek
+
+    @property
+    def M(self):  # noqa: N802
+        """Active columns of E_k (the symbolic view)."""
+        return self.view.M
+
+    @property
+    def N(self):  # noqa: N802
+        """Passive columns of E_k (the symbolic view)."""
+        return self.view.N
+
+    @property
+    def K(self):  # noqa: N802
+        """Operational columns of E_k (the symbolic view)."""
+        return self.view.K
+
+    @property
+    def transforms(self):
+        """Every link's symbolic ``T_base_link`` (the symbolic view)."""
+        return self.view.transforms
+
+    def equation_strings(self) -> list[str]:
+        """F's rows as strings that ``sympy.sympify`` parses back over x0, x1, ..."""
+        return self.view.equation_strings()
+
+    def latex(self) -> str:
+        """F(X) = 0 in LaTeX, as in the paper's eq. (14)."""
+        return self.view.latex()
