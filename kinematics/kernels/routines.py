@@ -26,6 +26,9 @@ from . import layout as L
 from . import numerics as rt
 
 _jit = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
+_glue = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+"""Small steps with one caller (or views of the geometry arrays) are inlined by numba: every
+separately compiled function re-optimizes the code it calls, so fewer levels compile faster."""
 
 
 @intrinsic
@@ -59,42 +62,42 @@ def call_weld(typingctx, address, x, p, w):
 
 
 # -- views of the geometry arrays --------------------------------------------------------
-@_jit
+@_glue
 def fill(v, start, stop, value):
     """v[start:stop] = value (a loop: numba's slice assignment compiles shape-error formatting)."""
     for i in range(start, stop):
         v[i] = value
 
 
-@_jit
+@_glue
 def ints(gi, slot):
     """The int array described at ``slot`` of gi (1-D)."""
     o = gi[slot]
     return gi[o:o + gi[slot + 1] * gi[slot + 2]]
 
 
-@_jit
+@_glue
 def ints2(gi, slot):
     """The int array described at ``slot`` of gi (2-D)."""
     o = gi[slot]
     return gi[o:o + gi[slot + 1] * gi[slot + 2]].reshape((gi[slot + 1], gi[slot + 2]))
 
 
-@_jit
+@_glue
 def floats(gf, gi, slot):
     """The float array described at ``slot`` of gi (1-D view of gf)."""
     o = gi[slot]
     return gf[o:o + gi[slot + 1] * gi[slot + 2]]
 
 
-@_jit
+@_glue
 def floats2(gf, gi, slot):
     """The float array described at ``slot`` of gi (2-D view of gf)."""
     o = gi[slot]
     return gf[o:o + gi[slot + 1] * gi[slot + 2]].reshape((gi[slot + 1], gi[slot + 2]))
 
 
-@_jit
+@_glue
 def fj_at(x, f, J, gf, gi):
     """F (n_rows,) and the non-zero entries of E_k into f, J at x; the geometry's trivial rows are zeroed."""
     call_fj(gi[L.G_FJ], x, floats(gf, gi, L.F_P), f, J)
@@ -103,7 +106,7 @@ def fj_at(x, f, J, gf, gi):
         f[trivial[i]] = 0.0
 
 
-@_jit
+@_glue
 def scale_into(J, gf, gi, Es):
     """Es = D_r E_k D_c (length rows divided by L, length columns multiplied by L)."""
     RS, CS = floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS)
@@ -166,7 +169,7 @@ def newton(x, mode, params, gf, gi, ws):
     return res, it, cur
 
 
-@_jit
+@_glue
 def false_root(x, gf, gi, w):
     """Index of the first link-coincidence constraint met by a half-turn (trace(E) < 1), or -1."""
     n_weld = gi[L.G_NWELD]
@@ -179,7 +182,7 @@ def false_root(x, gf, gi, w):
     return -1
 
 
-@_jit
+@_glue
 def measures_into(x, J, params, info, gf, gi, ws):
     """sigma of N, A, B, the working-mode signature and its comparison into info; returns status bits."""
     Es, O, A, B, Wm, vm, im = ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
@@ -297,7 +300,7 @@ def evaluate_batch(X, F, E, gf, gi):
         fj_at(X[i], F[i], E[i], gf, gi)
 
 
-@_jit
+@_glue
 def eliminate_scaled(Es, O, A, B, Wm, vm, im, gf, gi):
     """Oriented O, A, B from the scaled E_k; returns sigma_N."""
     return rt.oriented_elimination(
