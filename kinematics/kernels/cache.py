@@ -338,18 +338,25 @@ def compiled_entry(dispatcher, signature: tuple) -> None:
         dispatcher.disable_compile()
 
 
-def compiled_cfunc(py_func, which: str, module_sha: str):
-    """The cfunc of generated ``py_func`` ("fj" or "weld"), its numba cache checked first and recorded after."""
-    from numba import cfunc, types
+def compiled_cfunc(py_func, signature, sources: str, **options):
+    """The numba cfunc of ``py_func`` for ``signature``, its numba cache checked first and recorded after.
+
+    ``sources`` identifies the source the cached code was compiled from (a file's sha256).
+    """
+    from numba import cfunc
     from numba.core.caching import FunctionCache
 
-    pointers = [types.CPointer(types.float64)] * (4 if which == "fj" else 3)
     with _lock:
         cache_path = Path(FunctionCache(py_func).cache_path)
-        _check_numba_files(cache_path, py_func, module_sha)
-        fn = cfunc(types.void(*pointers), cache=True)(py_func)
-        _record_numba_files(cache_path, py_func, module_sha)
+        _check_numba_files(cache_path, py_func, sources)
+        fn = cfunc(signature, cache=True, **options)(py_func)
+        _record_numba_files(cache_path, py_func, sources)
         return fn
+
+
+def shared_sources() -> str:
+    """sha256 of the sources of the shared compiled code (:data:`SHARED_SOURCES`)."""
+    return _sources_hash(SHARED_SOURCES)
 
 
 def module_sha(state: CacheState) -> str:

@@ -75,37 +75,45 @@ DEFAULT_MAX_STEP = 1.0
 # Layout of the geometry arrays ``gf`` (float64) and ``gi`` (int64): everything a geometry
 # binds (kinematics.kernels.binding), read by the shared routines (kinematics.kernels.routines).
 # ``gi`` starts with the scalars G_*, then one (offset, rows, columns) descriptor per array
-# of GI_ARRAYS (offsets into gi) and of GF_ARRAYS (offsets into gf), then the int arrays.
-G_NX = 0
+# of GI_ARRAYS (offsets into gi) and of GF_ARRAYS (offsets into gf), then one (offset, d0,
+# d1, d2) descriptor per scratch array of WF_ARRAYS and WI_ARRAYS (offsets into the
+# workspaces ``wf``, ``wi`` of one solve), then the int arrays.
+G_LEN_GI = 0
+"""Length of gi."""
+G_LEN_GF = 1
+"""Length of gf."""
+G_LEN_WF = 2
+"""Length of the float workspace of one solve."""
+G_LEN_WI = 3
+"""Length of the int workspace of one solve."""
+G_NX = 4
 """dim X."""
-G_NROWS = 1
+G_NROWS = 5
 """Rows of the topology's F(X, p) (trivial rows of this geometry included)."""
-G_NEQ = 2
+G_NEQ = 6
 """Rows of F of this geometry (the trivial ones excluded)."""
-G_NP = 3
-"""Size of the geometry vector p."""
-G_NOUT = 4
+G_NOUT = 7
 """Rows of A and B: n_eq - rank N - n_redundant."""
-G_NSIG = 5
-"""Entries of the working-mode signature."""
-G_RANK_N = 6
-G_RANK_A = 7
-G_RANK_B = 8
-G_NRED = 9
+G_RANK_N = 8
+G_RANK_A = 9
+G_RANK_B = 10
+G_NRED = 11
 """Redundant equations (n_eq - rank E_k)."""
-G_FLIP = 10
+G_FLIP = 12
 """Global orientation sign of O (+1 or -1)."""
-G_NWELD = 11
+G_NWELD = 13
 """Link-coincidence constraints."""
-G_FJ = 12
+G_FJ = 14
 """Address of the topology's compiled ``fj(x, p, f, J)``."""
-G_WELD = 13
+G_WELD = 15
 """Address of its ``weld(x, p, w)`` (0 when it has no link-coincidence constraint)."""
-G_MB = 14
-"""Largest dimension of an IK or FK block (scratch size)."""
-G_MM = 15
-"""Scratch size of the elimination's matrices."""
-N_SCALARS = 16
+G_NEWTON = 16
+"""Address of the shared compiled Newton solve."""
+G_CHECKS = 17
+"""Address of the shared compiled checks (weld, measures, working mode, limits)."""
+G_ELIMINATE = 18
+"""Address of the shared compiled elimination (O, A, B)."""
+N_SCALARS = 19
 
 GI_ARRAYS = ("ACT", "PAS", "OPS", "IK_ROWS", "IK_NR", "IK_COLS", "IK_NC", "FK_ROWS", "FK_NR", "FK_COLS",
              "FK_NC", "NB_ROWS", "NB_NR", "NB_COLS", "NB_NC", "NB_RANK", "NB_PIV", "REF_SIG", "CONE_RX",
@@ -113,6 +121,12 @@ GI_ARRAYS = ("ACT", "PAS", "OPS", "IK_ROWS", "IK_NR", "IK_COLS", "IK_NC", "FK_RO
 """The int arrays of ``gi``, in order (2-D ones padded to their widest row)."""
 GF_ARRAYS = ("P", "RS", "CS", "LO", "HI", "CONE_COS", "O_REF")
 """The float arrays of ``gf``, in order."""
+WF_ARRAYS = ("F", "J", "WN", "VN", "ES", "O", "A", "B", "WM", "VM", "WV", "SCALARS")
+"""The float scratch arrays of one solve: F (2, n_rows), J (2, n_rows, n_x), WN (2, MB, MB),
+VN (3, max(MB, n_x)), ES (n_rows, n_x), O (n_rows, k), A (k, n_op), B (k, n_a), WM (6, MM,
+MM), VM (2, MV2), WV (n_weld,), SCALARS (4,)."""
+WI_ARRAYS = ("IM",)
+"""The int scratch arrays of one solve: IM (3, MV2)."""
 (A_ACT, A_PAS, A_OPS, A_IK_ROWS, A_IK_NR, A_IK_COLS, A_IK_NC, A_FK_ROWS, A_FK_NR, A_FK_COLS, A_FK_NC,
  A_NB_ROWS, A_NB_NR, A_NB_COLS, A_NB_NC, A_NB_RANK, A_NB_PIV, A_REF_SIG, A_CONE_RX, A_CONE_RY,
  A_TRIVIAL) = (N_SCALARS + 3 * k for k in range(len(GI_ARRAYS)))
@@ -120,5 +134,13 @@ GF_ARRAYS = ("P", "RS", "CS", "LO", "HI", "CONE_COS", "O_REF")
 (F_P, F_RS, F_CS, F_LO, F_HI, F_CONE_COS, F_O_REF) = (
     N_SCALARS + 3 * (len(GI_ARRAYS) + k) for k in range(len(GF_ARRAYS)))
 """Descriptor slots (in ``gi``) of the float arrays in ``gf``."""
-GI_HEADER = N_SCALARS + 3 * (len(GI_ARRAYS) + len(GF_ARRAYS))
+_W0 = N_SCALARS + 3 * (len(GI_ARRAYS) + len(GF_ARRAYS))
+(W_F, W_J, W_WN, W_VN, W_ES, W_O, W_A, W_B, W_WM, W_VM, W_WV, W_SCALARS) = (
+    _W0 + 4 * k for k in range(len(WF_ARRAYS)))
+"""Descriptor slots (offset, d0, d1, d2) of the float scratch arrays."""
+W_IM = _W0 + 4 * len(WF_ARRAYS)
+"""Descriptor slot of the int scratch array."""
+GI_HEADER = W_IM + 4
 """Where the int arrays start in ``gi``."""
+S_RESIDUAL, S_ITERATIONS, S_SIGMA_N = 0, 1, 2
+"""Entries of the SCALARS scratch: results handed between the compiled steps."""

@@ -17,7 +17,7 @@ import math
 
 from numba import njit
 
-_jit = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
+_jit = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True, _nrt=False)
 """Helpers check their own divisions (no Python exception paths to compile) and are called
 from compiled code only (no Python wrappers to compile)."""
 _inline = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
@@ -250,7 +250,7 @@ def step_length(dx, CS, max_step):
     return max_step / big if big > max_step else 1.0
 
 
-@_inline
+@_jit
 def leg_null_vector(Es, rows, cols, b, m, n, r, O0, col, svals, n_sv):
     """Leg block b of the scaled N of shape 3x2 (rank 2) or 2x1 (rank 1), in closed form.
 
@@ -320,7 +320,7 @@ def jacobi_null_block(Es, rows, cols, piv, b, m, n, r, O0, col, svals, n_sv, W, 
     return n_sv
 
 
-@_inline
+@_jit
 def null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, col_block, Wm, vm, im):
     """O0: the oriented null vectors of every block of the scaled N; returns the number of singular values in vm[1].
 

@@ -1,12 +1,22 @@
 """The compiled solve-and-measure routines shared by every robot (numba, compiled once per machine).
 
 Nothing here depends on a robot: the topology's expressions come as the addresses of its
-compiled ``fj`` and ``weld`` (:mod:`kinematics.kernels.generator`), called through a
-function pointer, and everything a geometry fixes (p, scaling, blocks, ranks, limits,
-reference orientation and signature) comes in two arrays, ``gf`` (float64) and ``gi``
-(int64), laid out by :mod:`kinematics.kernels.layout` and filled by
-:mod:`kinematics.kernels.binding`. So a new geometry, or a new robot of a known
-topology, compiles nothing. Entry points (compiled on first use, cached on disk):
+compiled ``fj`` and ``weld`` (:mod:`kinematics.kernels.generator`), and everything a
+geometry fixes (p, scaling, blocks, ranks, limits, reference orientation and signature)
+comes in two arrays, ``gf`` (float64) and ``gi`` (int64), laid out by
+:mod:`kinematics.kernels.layout` and filled by :mod:`kinematics.kernels.binding`. So a
+new geometry, or a new robot of a known topology, compiles nothing.
+
+The work is cut into three *steps*, each a C-callable function (numba ``cfunc``) compiled
+on its own and called through its address, which ``gi`` carries: :func:`newton_step`
+(the damped Newton solve), :func:`elimination_step` (O, A, B, eq. 12-13) and
+:func:`checks_step` (false weld roots, the three measures, the working-mode signature, the
+limits). numba links every function a compiled function calls into it and optimizes it
+again there; calls through addresses keep each step compiled and optimized once, and the
+entry points below small. The steps read their arrays from ``gf``, ``gi`` and one float
+and one int workspace per solve (``wf``, ``wi``), all described in ``gi``.
+
+Entry points (compiled on first use for one signature, cached on disk):
 
 - ``solve(target, guess, params, x_out, info, mode, gf, gi) -> status`` (one state);
 - ``solve_batch(T, G, params, X_out, INFO, ST, mode, gf, gi)`` (parallel over rows);
@@ -19,16 +29,26 @@ from __future__ import annotations
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, prange, types
+from numba import carray, njit, prange, types
 from numba.extending import intrinsic
 
 from . import layout as L
 from . import numerics as rt
 
-_jit = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 _glue = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
-"""Small steps with one caller (or views of the geometry arrays) are inlined by numba: every
-separately compiled function re-optimizes the code it calls, so fewer levels compile faster."""
+STEP_OPTIONS = {"error_model": "numpy"}
+"""Compile options of the steps."""
+"""Views of the data arrays and short steps with one caller, inlined by numba."""
+
+STEP_SIGNATURE = "int64(CPointer(float64), CPointer(int64), CPointer(float64), CPointer(int64), " \
+    "CPointer(float64), CPointer(float64), CPointer(float64), int64)"
+"""C signature of every step: (gf, gi, wf, wi, a, b, c, k) -> int64, with a, b, c the arrays the
+step works on (see each step) and k an integer argument."""
+
+
+def _data_pointers(context, builder, types_, args):
+    """The data pointers of the array arguments ``args`` of types ``types_``."""
+    return [context.make_array(t)(context, builder, v).data for t, v in zip(types_, args, strict=True)]
 
 
 @intrinsic
@@ -37,8 +57,7 @@ def call_fj(typingctx, address, x, p, f, J):
     sig = types.void(address, x, p, f, J)
 
     def codegen(context, builder, signature, args):
-        ptrs = [context.make_array(t)(context, builder, v).data for t, v in zip(signature.args[1:], args[1:],
-                                                                                 strict=True)]
+        ptrs = _data_pointers(context, builder, signature.args[1:], args[1:])
         fnty = ir.FunctionType(ir.VoidType(), [ir.DoubleType().as_pointer()] * 4)
         builder.call(builder.inttoptr(args[0], fnty.as_pointer()), ptrs)
         return context.get_dummy_value()
@@ -52,8 +71,7 @@ def call_weld(typingctx, address, x, p, w):
     sig = types.void(address, x, p, w)
 
     def codegen(context, builder, signature, args):
-        ptrs = [context.make_array(t)(context, builder, v).data for t, v in zip(signature.args[1:], args[1:],
-                                                                                 strict=True)]
+        ptrs = _data_pointers(context, builder, signature.args[1:], args[1:])
         fnty = ir.FunctionType(ir.VoidType(), [ir.DoubleType().as_pointer()] * 3)
         builder.call(builder.inttoptr(args[0], fnty.as_pointer()), ptrs)
         return context.get_dummy_value()
@@ -61,14 +79,21 @@ def call_weld(typingctx, address, x, p, w):
     return sig, codegen
 
 
-# -- views of the geometry arrays --------------------------------------------------------
-@_glue
-def fill(v, start, stop, value):
-    """v[start:stop] = value (a loop: numba's slice assignment compiles shape-error formatting)."""
-    for i in range(start, stop):
-        v[i] = value
+@intrinsic
+def call_step(typingctx, address, gf, gi, wf, wi, a, b, c, k):
+    """Call the compiled step at ``address`` (:data:`STEP_SIGNATURE`) on the arrays' data."""
+    sig = types.int64(address, gf, gi, wf, wi, a, b, c, k)
+
+    def codegen(context, builder, signature, args):
+        ptrs = _data_pointers(context, builder, signature.args[1:8], args[1:8])
+        f64, i64 = ir.DoubleType().as_pointer(), ir.IntType(64)
+        fnty = ir.FunctionType(i64, [f64, i64.as_pointer(), f64, i64.as_pointer(), f64, f64, f64, i64])
+        return builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [*ptrs, args[8]])
+
+    return sig, codegen
 
 
+# -- views of the data arrays --------------------------------------------------------------
 @_glue
 def ints(gi, slot):
     """The int array described at ``slot`` of gi (1-D)."""
@@ -98,6 +123,21 @@ def floats2(gf, gi, slot):
 
 
 @_glue
+def scratch(w, gi, slot):
+    """The scratch array described at ``slot`` of gi (3-D view of the workspace w)."""
+    o, d0, d1, d2 = gi[slot], gi[slot + 1], gi[slot + 2], gi[slot + 3]
+    return w[o:o + d0 * d1 * d2].reshape((d0, d1, d2))
+
+
+@_glue
+def arrays(gf_p, gi_p, wf_p, wi_p):
+    """gf, gi, wf, wi as arrays, from a step's pointers (their lengths are in gi)."""
+    gi = carray(gi_p, (gi_p[L.G_LEN_GI],))
+    return (carray(gf_p, (gi[L.G_LEN_GF],)), gi, carray(wf_p, (gi[L.G_LEN_WF],)),
+            carray(wi_p, (gi[L.G_LEN_WI],)))
+
+
+@_glue
 def fj_at(x, f, J, gf, gi):
     """F (n_rows,) and the non-zero entries of E_k into f, J at x; the geometry's trivial rows are zeroed."""
     call_fj(gi[L.G_FJ], x, floats(gf, gi, L.F_P), f, J)
@@ -107,34 +147,25 @@ def fj_at(x, f, J, gf, gi):
 
 
 @_glue
-def scale_into(J, gf, gi, Es):
-    """Es = D_r E_k D_c (length rows divided by L, length columns multiplied by L)."""
-    RS, CS = floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS)
-    for i in range(J.shape[0]):
-        for j in range(J.shape[1]):
-            Es[i, j] = J[i, j] * RS[i] * CS[j]
+def fill(v, start, stop, value):
+    """v[start:stop] = value (a loop: numba's slice assignment compiles shape-error formatting)."""
+    for i in range(start, stop):
+        v[i] = value
 
 
-# -- one solve ---------------------------------------------------------------------------
-@_jit
-def workspace(gi):
-    """Scratch arrays of one solve (allocated once per call, or once per chunk of a batch)."""
-    n_x, n_rows, n_out = gi[L.G_NX], gi[L.G_NROWS], gi[L.G_NOUT]
-    mb, mm = gi[L.G_MB], gi[L.G_MM]
-    mv, mv2 = max(mb, n_x), n_rows + n_x + 1
-    return (np.empty((2, n_rows)), np.zeros((2, n_rows, n_x)), np.empty((2, mb, mb)), np.empty((3, mv)),
-            np.empty((n_rows, n_x)), np.empty((n_rows, max(n_out, 1))), np.empty((n_out, gi[L.A_OPS + 1])),
-            np.empty((n_out, gi[L.A_ACT + 1])), np.empty((6, mm, mm)), np.empty((2, mv2)),
-            np.empty((3, mv2), dtype=np.int64), np.empty(max(gi[L.G_NWELD], 1)))
+# -- the three steps (cfuncs, compiled on their own) -----------------------------------------
+def newton_step(gf_p, gi_p, wf_p, wi_p, x_p, params_p, unused_p, mode):
+    """Damped Newton on the IK (mode 0) or FK (mode 1) blocks from x (n_x,), in place.
 
-
-@_jit
-def newton(x, mode, params, gf, gi, ws):
-    """Damped Newton on the IK (mode 0) or FK (mode 1) blocks from x; returns (||F||_2, iterations, which buffer)."""
-    base = L.A_IK_ROWS if mode == 0 else L.A_FK_ROWS
+    Returns which of the two F/J buffers of the workspace holds F and E_k at the result;
+    ||F||_2 and the iterations go to the SCALARS scratch.
+    """
+    gf, gi, wf, wi = arrays(gf_p, gi_p, wf_p, wi_p)
+    x, params = carray(x_p, (gi[L.G_NX],)), carray(params_p, (L.N_PARAMS,))
+    base = L.A_IK_ROWS if mode == L.IK else L.A_FK_ROWS
     rows, nr, cols, nc = ints2(gi, base), ints(gi, base + 3), ints2(gi, base + 6), ints(gi, base + 9)
     RS, CS = floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS)
-    fb, Jb, Wn, vn = ws[0], ws[1], ws[2], ws[3]
+    fb, Jb, Wn, vn = scratch(wf, gi, L.W_F)[0], scratch(wf, gi, L.W_J), scratch(wf, gi, L.W_WN), scratch(wf, gi, L.W_VN)[0]
     n_x = x.shape[0]
     dx, xn = vn[1][:n_x], vn[2][:n_x]
     cur = 0
@@ -166,7 +197,28 @@ def newton(x, mode, params, gf, gi, ws):
         cur = 1 - cur
         merit = mn
         res = rt.norm2(fb[cur], fb.shape[1])
-    return res, it, cur
+    out = scratch(wf, gi, L.W_SCALARS)[0, 0]
+    out[L.S_RESIDUAL], out[L.S_ITERATIONS] = res, it
+    return cur
+
+
+def elimination_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, cur):
+    """Scaled E_k (ES), oriented O, A, B (eq. 12-13) from E_k in J buffer ``cur``; sigma_N to SCALARS."""
+    gf, gi, wf, wi = arrays(gf_p, gi_p, wf_p, wi_p)
+    J = scratch(wf, gi, L.W_J)[cur]
+    Es = scratch(wf, gi, L.W_ES)[0]
+    RS, CS = floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS)
+    for i in range(J.shape[0]):
+        for j in range(J.shape[1]):
+            Es[i, j] = J[i, j] * RS[i] * CS[j]
+    sn = rt.oriented_elimination(
+        Es, ints(gi, L.A_ACT), ints(gi, L.A_PAS), ints(gi, L.A_OPS), ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR),
+        ints2(gi, L.A_NB_COLS), ints(gi, L.A_NB_NC), ints(gi, L.A_NB_RANK), ints2(gi, L.A_NB_PIV),
+        gi[L.G_RANK_N], gi[L.G_NRED], gi[L.G_NEQ], floats2(gf, gi, L.F_O_REF), gi[L.G_FLIP],
+        scratch(wf, gi, L.W_O)[0], scratch(wf, gi, L.W_A)[0], scratch(wf, gi, L.W_B)[0], scratch(wf, gi, L.W_WM),
+        scratch(wf, gi, L.W_VM)[0], scratch(wi, gi, L.W_IM)[0])
+    scratch(wf, gi, L.W_SCALARS)[0, 0][L.S_SIGMA_N] = sn
+    return 0
 
 
 @_glue
@@ -183,11 +235,13 @@ def false_root(x, gf, gi, w):
 
 
 @_glue
-def measures_into(x, J, params, info, gf, gi, ws):
+def measures_into(J, params, info, gf, gi, wf, wi, cur):
     """sigma of N, A, B, the working-mode signature and its comparison into info; returns status bits."""
-    Es, O, A, B, Wm, vm, im = ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
-    scale_into(J, gf, gi, Es)
-    sn = eliminate_scaled(Es, O, A, B, Wm, vm, im, gf, gi)
+    A, B = scratch(wf, gi, L.W_A)[0], scratch(wf, gi, L.W_B)[0]
+    Wm, im = scratch(wf, gi, L.W_WM), scratch(wi, gi, L.W_IM)[0]
+    vm = scratch(wf, gi, L.W_VM)[0]
+    call_step(gi[L.G_ELIMINATE], gf, gi, wf, wi, gf, gf, gf, cur)
+    sn = scratch(wf, gi, L.W_SCALARS)[0, 0][L.S_SIGMA_N]
     sa = rt.ranked_singular_value(A, gi[L.G_RANK_A], Wm[0], Wm[1], vm[0])
     sb = rt.ranked_singular_value(B, gi[L.G_RANK_B], Wm[0], Wm[1], vm[0])
     info[L.I_SIGMA_N], info[L.I_SIGMA_A], info[L.I_SIGMA_B] = sn, sa, sb
@@ -214,28 +268,32 @@ def measures_into(x, J, params, info, gf, gi, ws):
     return status
 
 
-@_jit
-def finish(x, J, res, it, params, info, gf, gi, ws):
-    """Fill info (see the I_* constants) and return the status bits."""
+def checks_step(gf_p, gi_p, wf_p, wi_p, x_p, params_p, info_p, cur):
+    """Fill info (the I_* constants) at x, E_k in J buffer ``cur``, ||F|| in SCALARS; returns the status bits."""
+    gf, gi, wf, wi = arrays(gf_p, gi_p, wf_p, wi_p)
+    x, params = carray(x_p, (gi[L.G_NX],)), carray(params_p, (L.N_PARAMS,))
+    info = carray(info_p, (L.I_SIGNATURE + ints(gi, L.A_REF_SIG).shape[0],))
+    scalars = scratch(wf, gi, L.W_SCALARS)[0, 0]
+    res = scalars[L.S_RESIDUAL]
     fill(info, 0, info.shape[0], 0.0)
     info[L.I_RESIDUAL] = res
-    info[L.I_ITERATIONS] = it
+    info[L.I_ITERATIONS] = scalars[L.S_ITERATIONS]
     info[L.I_MODE_ENTRY] = -1.0
     info[L.I_LIMIT] = -1.0
     info[L.I_FALSE_ROOT] = -1.0
-    weld = false_root(x, gf, gi, ws[11]) if res <= params[L.P_TOL] else -1
+    weld = false_root(x, gf, gi, scratch(wf, gi, L.W_WV)[0, 0]) if res <= params[L.P_TOL] else -1
     if not (res <= params[L.P_TOL]) or weld >= 0:
         info[L.I_FALSE_ROOT] = weld
         fill(info, L.I_SIGMA_N, L.I_DET_B + 1, np.nan)
         info[L.I_LIMITS_OK] = np.nan
         return L.S_NOT_CONVERGED | (L.S_FALSE_ROOT if weld >= 0 else 0)
     info[L.I_CONVERGED] = 1.0
+    status = 0
     if params[L.P_MEASURE] == 0.0:
         fill(info, L.I_SIGMA_N, L.I_MODE_ENTRY + 1, np.nan)
         fill(info, L.I_SIGNATURE, info.shape[0], np.nan)
-        status = 0
     else:
-        status = measures_into(x, J, params, info, gf, gi, ws)
+        status = measures_into(scratch(wf, gi, L.W_J)[cur], params, info, gf, gi, wf, wi, cur)
     code = -1
     if params[L.P_CHECK_LIMITS] != 0.0:
         code = rt.limit_code(x, floats(gf, gi, L.F_LO), floats(gf, gi, L.F_HI), ints(gi, L.A_CONE_RX),
@@ -248,26 +306,42 @@ def finish(x, J, res, it, params, info, gf, gi, ws):
     return status
 
 
-@_jit
-def solve_ws(target, guess, params, x_out, info, mode, gf, gi, ws):
-    """:func:`solve` with given scratch arrays ``ws`` (:func:`workspace`)."""
+STEPS = ("newton_step", "elimination_step", "checks_step")
+"""The steps, compiled as cfuncs (:data:`STEP_SIGNATURE`) by :func:`kinematics.kernels.cache.compiled_step`."""
+
+
+# -- entry points --------------------------------------------------------------------------
+@_glue
+def workspace(gi):
+    """The float and int workspaces of one solve (J zeroed: fj writes only its non-zero entries)."""
+    return np.zeros(gi[L.G_LEN_WF]), np.empty(gi[L.G_LEN_WI], dtype=np.int64)
+
+
+@_glue
+def solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi):
+    """:func:`solve` with given workspaces."""
     for i in range(x_out.shape[0]):
         x_out[i] = guess[i]
     if mode == L.MEASURE:
-        fj_at(x_out, ws[0][0], ws[1][0], gf, gi)
-        return finish(x_out, ws[1][0], rt.norm2(ws[0][0], ws[0].shape[1]), np.int64(0), params, info, gf, gi, ws)
-    given = ints(gi, L.A_OPS if mode == L.IK else L.A_ACT)
-    for k in range(given.shape[0]):
-        x_out[given[k]] = target[k]
-    res, it, cur = newton(x_out, mode, params, gf, gi, ws)
-    return finish(x_out, ws[1][cur], res, it, params, info, gf, gi, ws)
+        scalars = scratch(wf, gi, L.W_SCALARS)[0, 0]
+        F, J = scratch(wf, gi, L.W_F)[0], scratch(wf, gi, L.W_J)
+        fj_at(x_out, F[0], J[0], gf, gi)
+        scalars[L.S_RESIDUAL], scalars[L.S_ITERATIONS] = rt.norm2(F[0], F.shape[1]), 0.0
+        cur = 0
+    else:
+        given = ints(gi, L.A_OPS if mode == L.IK else L.A_ACT)
+        for k in range(given.shape[0]):
+            x_out[given[k]] = target[k]
+        cur = call_step(gi[L.G_NEWTON], gf, gi, wf, wi, x_out, params, params, mode)
+    return call_step(gi[L.G_CHECKS], gf, gi, wf, wi, x_out, params, info, cur)
 
 
 @njit(cache=True, error_model="numpy")
 def solve(target, guess, params, x_out, info, mode, gf, gi):
     """One state. mode 0 (IK): target = x_op (n_op,); 1 (FK): target = q_a (n_a,); 2 (measure):
     no solve, the checks at guess. guess, x_out (n_x,), info (n_info,). Returns the status bits."""
-    return solve_ws(target, guess, params, x_out, info, mode, gf, gi, workspace(gi))
+    wf, wi = workspace(gi)
+    return solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -278,12 +352,11 @@ def solve_batch(T, G, params, X_out, INFO, ST, mode, gf, gi):
     tstep = 1 if T.shape[0] == n else 0
     chunk = 64
     for c in prange((n + chunk - 1) // chunk):
-        ws = workspace(gi)
+        wf, wi = workspace(gi)
         for i in range(c * chunk, min(n, (c + 1) * chunk)):
-            ST[i] = solve_ws(T[i * tstep], G[i * step], params, X_out[i], INFO[i], mode, gf, gi, ws)
+            ST[i] = solve_with(T[i * tstep], G[i * step], params, X_out[i], INFO[i], mode, gf, gi, wf, wi)
 
 
-# -- evaluations -------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def evaluate(x, f, J, gf, gi):
     """F(x) into f (n_rows,) and the non-zero entries of E_k(x) into J (n_rows, n_x)."""
@@ -300,22 +373,18 @@ def evaluate_batch(X, F, E, gf, gi):
         fj_at(X[i], F[i], E[i], gf, gi)
 
 
-@_glue
-def eliminate_scaled(Es, O, A, B, Wm, vm, im, gf, gi):
-    """Oriented O, A, B from the scaled E_k; returns sigma_N."""
-    return rt.oriented_elimination(
-        Es, ints(gi, L.A_ACT), ints(gi, L.A_PAS), ints(gi, L.A_OPS), ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR),
-        ints2(gi, L.A_NB_COLS), ints(gi, L.A_NB_NC), ints(gi, L.A_NB_RANK), ints2(gi, L.A_NB_PIV),
-        gi[L.G_RANK_N], gi[L.G_NRED], gi[L.G_NEQ], floats2(gf, gi, L.F_O_REF), gi[L.G_FLIP], O, A, B, Wm, vm, im)
-
-
 @njit(cache=True, error_model="numpy")
 def eliminate(x, Es, O, A, B, gf, gi):
     """Scaled E_k, oriented O, A, B (eq. 12-13) at x into Es (n_rows, n_x), O (n_rows, k), A, B; returns sigma_N."""
-    ws = workspace(gi)
-    fj_at(x, ws[0][0], ws[1][0], gf, gi)
-    scale_into(ws[1][0], gf, gi, Es)
-    return eliminate_scaled(Es, O, A, B, ws[8], ws[9], ws[10], gf, gi)
+    wf, wi = workspace(gi)
+    fj_at(x, scratch(wf, gi, L.W_F)[0, 0], scratch(wf, gi, L.W_J)[0], gf, gi)
+    call_step(gi[L.G_ELIMINATE], gf, gi, wf, wi, gf, gf, gf, 0)
+    for src, dst in ((scratch(wf, gi, L.W_ES)[0], Es), (scratch(wf, gi, L.W_O)[0], O),
+                     (scratch(wf, gi, L.W_A)[0], A), (scratch(wf, gi, L.W_B)[0], B)):
+        for i in range(dst.shape[0]):
+            for j in range(dst.shape[1]):
+                dst[i, j] = src[i, j]
+    return scratch(wf, gi, L.W_SCALARS)[0, 0][L.S_SIGMA_N]
 
 
 @njit(cache=True, error_model="numpy")
@@ -326,4 +395,4 @@ def weld_traces(x, w, gf, gi):
 
 
 ENTRY_POINTS = ("solve", "solve_batch", "evaluate", "evaluate_batch", "eliminate", "weld_traces")
-"""The cached entry points (the helpers are compiled with them)."""
+"""The cached entry points (the steps are compiled by the cache as cfuncs)."""

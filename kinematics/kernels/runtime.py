@@ -30,7 +30,7 @@ from ..analysis.singularity import DEFAULT_THRESHOLD
 from ..description.topology import ConstraintKind, JointKind, SerialLink
 from . import layout, routines
 from .binding import Binding, bind
-from .cache import CacheState, compiled_cfunc, compiled_entry, import_file, module_sha, prepare
+from .cache import CacheState, compiled_cfunc, compiled_entry, import_file, module_sha, prepare, shared_sources
 
 _F1, _F2, _F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
 _I1 = types.int64[::1]
@@ -52,6 +52,19 @@ def entry(name: str):
     return dispatcher
 
 
+_steps: dict[str, object] = {}
+
+
+def step_addresses() -> dict[str, int]:
+    """Addresses of the shared compiled steps of :mod:`kinematics.kernels.routines`, compiled once (checked)."""
+    with _functions_lock:
+        for name in routines.STEPS:
+            if name not in _steps:
+                _steps[name] = compiled_cfunc(getattr(routines, name), routines.STEP_SIGNATURE, shared_sources(),
+                                              **routines.STEP_OPTIONS)
+        return {name: fn.address for name, fn in _steps.items()}
+
+
 @dataclass
 class TopologyFunctions:
     """A topology's cached files and its compiled ``fj`` and ``weld`` (kept alive: their addresses are used)."""
@@ -67,7 +80,9 @@ class TopologyFunctions:
 
 
 _functions: dict[tuple[str, str], TopologyFunctions] = {}
-_functions_lock = threading.Lock()
+_functions_lock = threading.RLock()
+_FJ = types.void(*[types.CPointer(types.float64)] * 4)
+_WELD = types.void(*[types.CPointer(types.float64)] * 3)
 
 
 def topology_functions(state: CacheState) -> TopologyFunctions:
@@ -77,8 +92,8 @@ def topology_functions(state: CacheState) -> TopologyFunctions:
         if found is None:
             module = import_file(state.module_file)
             sha = module_sha(state)
-            weld = compiled_cfunc(module.weld, "weld", sha) if hasattr(module, "weld") else None
-            found = TopologyFunctions(state, compiled_cfunc(module.fj, "fj", sha), weld)
+            weld = compiled_cfunc(module.weld, _WELD, sha) if hasattr(module, "weld") else None
+            found = TopologyFunctions(state, compiled_cfunc(module.fj, _FJ, sha), weld)
             _functions[(state.key, str(state.directory))] = found
         return found
 
@@ -270,7 +285,7 @@ def load_kernels(model, analysis=None, *, state: CacheState | None = None,
     elif callable(analysis):
         analysis = analysis()
     fj, weld = topology_functions(state).addresses
-    return Kernels(model, bind(model, analysis, fj, weld), state)
+    return Kernels(model, bind(model, analysis, {"fj": fj, "weld": weld, **step_addresses()}), state)
 
 
 def _limit_names(model, st) -> tuple[str, ...]:
