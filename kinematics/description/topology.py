@@ -10,6 +10,7 @@ are the run-time :meth:`~Mechanism.geometry_vector` and the data bound per geome
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -384,6 +385,11 @@ class Mechanism:
         return np.array(values, dtype=float)
 
     def length_scale(self) -> float:
+        """Characteristic length L [length unit] (stated or derived, computed once)."""
+        return self._length_scale
+
+    @functools.cached_property
+    def _length_scale(self) -> float:
         """Characteristic length L [length unit] (stated or derived).
 
         Derived as the largest distance that appears in the geometry (placement
