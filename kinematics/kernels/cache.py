@@ -19,6 +19,7 @@ callers pass contiguous float64 / int64 arrays), so no unrecorded file appears l
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import functools
 import hashlib
@@ -120,6 +121,8 @@ class CacheState:
     """The generated numeric twin."""
     table: ModelTable
     """The topology's model table."""
+    robot: str
+    """The robot the topology's files were first generated for."""
     rebuilt: bool
     """True when something was (re)generated in this process."""
     reason: str
@@ -184,8 +187,8 @@ def _load_model(data: bytes | None, topology):
 def prepare(mechanism, cache_dir: Path | None = None) -> CacheState:
     """Make sure trusted generated files for ``mechanism``'s topology exist on disk; (re)build if not.
 
-    The parametric model is derived only when ``model.pkl`` is not trusted; the modules are
-    regenerated from it when they are not.
+    Only what is not trusted is rebuilt: the parametric model is derived again only when
+    ``model.pkl`` is not trusted, a module regenerated from the (cached) model when it is not.
     """
     key = cache_key(mechanism)
     root = cache_root() if cache_dir is None else Path(cache_dir)
@@ -196,21 +199,25 @@ def prepare(mechanism, cache_dir: Path | None = None) -> CacheState:
         meta, reason, files = _trusted(directory, key)
         if meta is not None and all(v is not None for v in files.values()):
             return CacheState(key, directory, module_file, twin_file, ModelTable.from_json(meta["table"]),
-                              False, "cache hit")
+                              str(meta.get("robot")), False, "cache hit")
         if meta is not None:
             bad = [n for n, v in files.items() if v is None]
             reason = f"{', '.join(bad)} missing or not matching meta.json"
             if any((directory / n).exists() for n in bad):
                 _log.warning("parakin: discarded a corrupted kernel cache file (%s) in %s; rebuilding",
                              ", ".join(bad), directory)
-        elif reason != "no cached kernels":
-            _log.warning("parakin: discarded a corrupted kernel cache (%s) in %s; rebuilding", reason, directory)
-        model = _load_model(files["model.pkl"], mechanism.topology())
-        return _build(mechanism, key, directory, model, reason)
+        else:
+            if reason != "no cached kernels":
+                _log.warning("parakin: discarded a corrupted kernel cache (%s) in %s; rebuilding", reason, directory)
+            files = dict.fromkeys(files)
+        return _build(mechanism, key, directory, files, reason)
 
 
-def _build(mechanism, key: str, directory: Path, model, reason: str) -> CacheState:
-    """Derive (unless ``model`` is given) and write the model, the modules and meta.json."""
+def _build(mechanism, key: str, directory: Path, files: dict[str, bytes | None], reason: str) -> CacheState:
+    """(Re)write the files that are not trusted (None in ``files``) and meta.json.
+
+    The parametric model comes from a trusted ``model.pkl`` or is derived again.
+    """
     from ..model.parametric import ParametricModel
     from .generator import generate_kernel_source, generate_twin_source
 
@@ -221,19 +228,27 @@ def _build(mechanism, key: str, directory: Path, model, reason: str) -> CacheSta
             f"cannot create the kernel cache directory {str(directory)!r} ({e}); set "
             f"PARAKIN_CACHE to a writable directory"
         ) from e
-    _log.info("deriving and generating the kinematic model of %s's topology (once; cached in %s)",
-              mechanism.name, directory)
+    model = _load_model(files["model.pkl"], mechanism.topology())
     if model is None:
+        _log.info("deriving the kinematic model of %s's topology (once; cached in %s)", mechanism.name, directory)
         model = ParametricModel(mechanism.topology())
+        files["model.pkl"] = None
     stem = _module_stem(key)
-    data = {
-        "model.pkl": pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL),
-        f"{stem}.py": generate_kernel_source(model, mechanism, key).encode("utf-8"),
-        f"{stem}_twin.py": generate_twin_source(model, mechanism, key).encode("utf-8"),
+    makers = {
+        "model.pkl": lambda: pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL),
+        f"{stem}.py": lambda: generate_kernel_source(model, mechanism, key).encode("utf-8"),
+        f"{stem}_twin.py": lambda: generate_twin_source(model, mechanism, key).encode("utf-8"),
     }
-    for name, content in data.items():
-        write_atomic(directory / name, content)
-    table = model.table()
+    data = {}
+    for name, make in makers.items():
+        data[name] = files[name] if files[name] is not None else make()
+        if files[name] is None:
+            write_atomic(directory / name, data[name])
+    return _write_meta(mechanism, key, directory, model.table(), data, reason)
+
+
+def _write_meta(mechanism, key: str, directory: Path, table: ModelTable, data: dict[str, bytes],
+                reason: str) -> CacheState:
     meta = {
         "key": key, "generator": GENERATOR, "generator_version": GENERATOR_VERSION,
         "numba": _version("numba"), "sympy": _version("sympy"), "robot": mechanism.name,
@@ -242,8 +257,9 @@ def _build(mechanism, key: str, directory: Path, model, reason: str) -> CacheSta
     }
     meta["checksum"] = _meta_checksum(meta)
     write_atomic(directory / "meta.json", json.dumps(meta, indent=1).encode("utf-8"))
-    return CacheState(key, directory, directory / f"{stem}.py", directory / f"{stem}_twin.py", table, True,
-                      reason)
+    stem = _module_stem(key)
+    return CacheState(key, directory, directory / f"{stem}.py", directory / f"{stem}_twin.py", table,
+                      mechanism.name, True, reason)
 
 
 def import_file(path: Path) -> ModuleType:
@@ -322,26 +338,52 @@ def _record_numba_files(cache_path: Path, py_func, sources: str) -> None:
         write_atomic(cache_path / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True).encode("utf-8"))
 
 
+def _say_compiling(cache_path: Path, py_func, what: str) -> None:
+    if not _numba_files(cache_path, py_func):
+        _log.info("compiling %s (once; cached in %s)", what, cache_path)
+
+
+_entries: dict[int, tuple] = {}
+"""Guarded dispatchers: id -> (dispatcher, cache path, sources, overloads recorded)."""
+
+
 def compiled_entry(dispatcher, signature: tuple) -> None:
-    """Compile (or load, checked) ``dispatcher`` for ``signature`` only, then refuse other signatures."""
+    """Compile (or load, checked) ``dispatcher`` of the shared code for ``signature``, once per process.
+
+    Its numba files are checked the first time; the manifest is written after the compile
+    and again at exit if other signatures were compiled meanwhile.
+    """
     from numba.core.caching import FunctionCache
 
     with _lock:
         if tuple(signature) in dispatcher.overloads:
             return
         py_func = dispatcher.py_func
-        cache_path = Path(FunctionCache(py_func).cache_path)
         sources = _sources_hash(SHARED_SOURCES)
-        _check_numba_files(cache_path, py_func, sources)
+        if id(dispatcher) not in _entries:
+            cache_path = Path(FunctionCache(py_func).cache_path)
+            _check_numba_files(cache_path, py_func, sources)
+            _entries[id(dispatcher)] = (dispatcher, cache_path, sources, 0)
+        _, cache_path, _, _ = _entries[id(dispatcher)]
+        _say_compiling(cache_path, py_func, f"the shared kinematics routine {py_func.__name__}")
         dispatcher.compile(signature)
         _record_numba_files(cache_path, py_func, sources)
-        dispatcher.disable_compile()
+        _entries[id(dispatcher)] = (dispatcher, cache_path, sources, len(dispatcher.overloads))
 
 
-def compiled_cfunc(py_func, signature, sources: str, **options):
+@atexit.register
+def _record_late_compiles() -> None:
+    """Record the numba files of guarded entries that compiled more signatures than recorded."""
+    for dispatcher, cache_path, sources, recorded in list(_entries.values()):
+        if len(dispatcher.overloads) > recorded:
+            _record_numba_files(cache_path, dispatcher.py_func, sources)
+
+
+def compiled_cfunc(py_func, signature, sources: str, what: str, **options):
     """The numba cfunc of ``py_func`` for ``signature``, its numba cache checked first and recorded after.
 
-    ``sources`` identifies the source the cached code was compiled from (a file's sha256).
+    ``sources`` identifies the source the cached code was compiled from (a file's sha256);
+    ``what`` names it in the message said when it must be compiled.
     """
     from numba import cfunc
     from numba.core.caching import FunctionCache
@@ -349,6 +391,7 @@ def compiled_cfunc(py_func, signature, sources: str, **options):
     with _lock:
         cache_path = Path(FunctionCache(py_func).cache_path)
         _check_numba_files(cache_path, py_func, sources)
+        _say_compiling(cache_path, py_func, what)
         fn = cfunc(signature, cache=True, **options)(py_func)
         _record_numba_files(cache_path, py_func, sources)
         return fn

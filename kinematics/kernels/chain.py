@@ -16,12 +16,13 @@ import numba
 import numpy as np
 
 from ..description.topology import JointKind, MobileLink, SerialLink
+from .cache import compiled_entry
 
 _BASE, _R, _P, _U, _S, _MOBILE = 0, 1, 2, 3, 4, 5
 _KIND = {JointKind.R: _R, JointKind.P: _P, JointKind.U: _U, JointKind.S: _S}
 
 
-@numba.njit(cache=True)
+@numba.njit
 def _rot(axis, a, M):
     c, s = math.cos(a), math.sin(a)
     for i in range(3):
@@ -35,7 +36,7 @@ def _rot(axis, a, M):
         M[0, 0], M[0, 1], M[1, 0], M[1, 1] = c, -s, s, c
 
 
-@numba.njit(cache=True)
+@numba.njit
 def _turn(J, axis, angle, R, W):
     """J[:3, :3] <- J[:3, :3] @ R_axis(angle) (R and W are scratch)."""
     _rot(axis, angle, R)
@@ -47,7 +48,7 @@ def _turn(J, axis, angle, R, W):
             J[a, b] = W[a, b]
 
 
-@numba.njit(cache=True)
+@numba.njit
 def _mul(A, B, C):
     """C = A @ B for 4x4 homogeneous matrices (last row 0 0 0 1)."""
     for i in range(3):
@@ -117,10 +118,18 @@ def attached_poses(T_links, T_world_base, scale, frame_link, T_link_frame, out):
         _mul(T_world_base, W, out[f])
 
 
+_F1, _F2, _F3 = numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, ::1]
+_I1, _I2 = numba.int64[::1], numba.int64[:, ::1]
+LINK_POSES_SIGNATURE = (_F1, _I1, _I1, _F3, _I2, _F3)
+ATTACHED_POSES_SIGNATURE = (_F3, _F2, numba.float64, _I1, _F3, _F3)
+
+
 class Chain:
     """The arrays that encode a mechanism for :func:`link_poses`, and convenient calls."""
 
     def __init__(self, model) -> None:
+        compiled_entry(link_poses, LINK_POSES_SIGNATURE)
+        compiled_entry(attached_poses, ATTACHED_POSES_SIGNATURE)
         mech = model.mechanism
         order: list[str] = [mech.base]
         pending = list(mech.links)

@@ -61,7 +61,7 @@ def step_addresses() -> dict[str, int]:
         for name in routines.STEPS:
             if name not in _steps:
                 _steps[name] = compiled_cfunc(getattr(routines, name), routines.STEP_SIGNATURE, shared_sources(),
-                                              **routines.STEP_OPTIONS)
+                                              f"the shared kinematics routine {name}", **routines.STEP_OPTIONS)
         return {name: fn.address for name, fn in _steps.items()}
 
 
@@ -92,8 +92,9 @@ def topology_functions(state: CacheState) -> TopologyFunctions:
         if found is None:
             module = import_file(state.module_file)
             sha = module_sha(state)
-            weld = compiled_cfunc(module.weld, _WELD, sha) if hasattr(module, "weld") else None
-            found = TopologyFunctions(state, compiled_cfunc(module.fj, _FJ, sha), weld)
+            what = f"the kernels of the topology of {state.robot}"
+            weld = compiled_cfunc(module.weld, _WELD, sha, what) if hasattr(module, "weld") else None
+            found = TopologyFunctions(state, compiled_cfunc(module.fj, _FJ, sha, what), weld)
             _functions[(state.key, str(state.directory))] = found
         return found
 
