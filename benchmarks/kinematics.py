@@ -1,12 +1,23 @@
-"""Benchmark of the kinematic engine: F/E_k, inverse kinematics, singularity measures.
+"""Benchmark of the kinematic engine: F/E_k, inverse kinematics, singularity measures, new geometries.
 
 Usage::
 
-    python benchmarks/kinematics.py [--json FILE] [--quick]
+    python benchmarks/kinematics.py [--json FILE] [--quick] [--cold] [--main-job]
 
 Stages (per state): ``fj`` (F and E_k), ``ik`` (inverse kinematics from the working-mode
 reference), ``singularity`` (sigma of N, A, B and the det signs at an assembled state),
 ``ik+singularity`` (both, as a planner's validity check needs them).
+
+Stages per robot (rows with ``value`` and ``unit``, and ``per_state_us`` null):
+``reparametrize`` (a new geometry of a loaded robot, ``robot.with_parameters``, to a ready
+robot: assembled, analysed, kernels bound; milliseconds per call, median) for every library
+robot; with ``--cold``, ``cold-compile`` (in a fresh subprocess: mode ``fresh-machine``,
+empty parakin and numba caches, everything derived and compiled; mode ``new-topology``,
+the shared routines already compiled, the robot's topology not: seconds from
+``Robot.load`` to a first inverse kinematics, median of the runs, with the part spent
+compiling in ``compile_s``). ``--main-job`` adds ``plan`` rows: the README's main job
+(``parakin plan scenes/tripod-cell.toml``) in a subprocess with empty caches (mode ``cold``)
+and again with them filled (mode ``warm``), seconds of wall time.
 
 Implementations:
 
@@ -30,7 +41,9 @@ import argparse
 import json
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -63,7 +76,8 @@ class LambdifyNumpy:
     def __init__(self, robot: Robot) -> None:
         m = robot.model
         self.robot, self.model = robot, m
-        self.st = kn.build_structure(m, robot.analysis)
+        self.st = robot.kernels.binding.structure
+        assert self.st.n_rows == self.st.n_eq, "the numpy twin here assumes no row vanishes"
         self.flip = kn.orientation_flip(self.st, m.jacobian_numeric(robot.analysis.x))
         self.f1 = m.f_numeric
         self.j1 = m.jacobian_numeric
@@ -269,8 +283,8 @@ def bench_robot(name: str, quick: bool) -> list[dict]:
 
     # parakin, single
     x, info = k.new_outputs()
-    f = np.empty(k.n_eq)
-    J = np.zeros((k.n_eq, k.n_x))
+    f = np.empty(k.n_rows)
+    J = np.zeros((k.n_rows, k.n_x))
     solve, fj = k.solve, k.fj_eval
     Ps, Xs = P[:n_single], X[:n_single]
     empty = np.empty(0)
@@ -295,8 +309,8 @@ def bench_robot(name: str, quick: bool) -> list[dict]:
     add("singularity", "parakin", "single", timeit(loop_measure, n_single, reps))
     add("ik+singularity", "parakin", "single", timeit(loop(p_full, kn.IK), n_single, reps))
     # parakin, batch
-    Fb = np.empty((n_batch, k.n_eq))
-    Eb = np.empty((n_batch, k.n_eq, k.n_x))
+    Fb = np.empty((n_batch, k.n_rows))
+    Eb = np.empty((n_batch, k.n_rows, k.n_x))
     Xo = np.empty_like(X)
     no_t = np.empty((1, 0))
     add("fj", "parakin", "batch", timeit(lambda: k.fj_batch(X, Fb, Eb), n_batch, reps))
@@ -379,16 +393,102 @@ def bench_robot(name: str, quick: bool) -> list[dict]:
     return rows
 
 
+# -- new geometries, fresh caches, the main job ----------------------------------------------
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from geometries import VARIANTS  # noqa: E402 - the three geometries per library robot of the tests
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _row(robot: str, stage: str, mode: str, value: float, unit: str, **extra) -> dict:
+    return {"robot": robot, "stage": stage, "impl": "parakin", "mode": mode, "per_state_us": None,
+            "value": value, "unit": unit, **extra}
+
+
+def bench_reparametrize(name: str, quick: bool) -> dict:
+    """Median time [ms] of ``robot.with_parameters`` (new geometry to a ready robot) over the test geometries."""
+    robot = Robot.load(name).ready()
+    variants = [dict(v) for v in VARIANTS[name]] + [{k: v for k, v in robot.parameters.items()
+                                                       if k in VARIANTS[name][0]}]
+    for v in variants:  # every geometry once, so that nothing is first-time work
+        robot.with_parameters(**v)
+    times = []
+    for _ in range(3 if quick else 10):
+        for v in variants:
+            t0 = time.perf_counter()
+            robot.with_parameters(**v)
+            times.append(time.perf_counter() - t0)
+    return _row(name, "reparametrize", "single", statistics.median(times) * 1e3, "ms")
+
+
+COLD = """
+import json, logging, sys, time
+t0 = time.perf_counter()
+from kinematics import Robot
+t1 = time.perf_counter()
+robot = Robot.load(sys.argv[1])
+robot.analysis
+t2 = time.perf_counter()
+k = robot.kernels
+x, info = k.new_outputs()
+k.ik(k.x_ref[k.operational], k.x_ref, k.default_params, x, info)
+t3 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "model": t2 - t1, "compile": t3 - t2, "total": t3 - t1}))
+"""
+
+
+def _cold_once(name: str, parakin: Path, numba_dir: Path, processes: str) -> dict:
+    env = {**os.environ, "PARAKIN_CACHE": str(parakin), "NUMBA_CACHE_DIR": str(numba_dir),
+           "PARAKIN_COMPILE_PROCESSES": processes}
+    out = subprocess.run([sys.executable, "-c", COLD, name], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def bench_cold(name: str, runs: int, processes: str) -> list[dict]:
+    """Seconds from Robot.load to a first IK in a fresh process: fresh machine, and new topology only."""
+    fresh, topo = [], []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            fresh.append(_cold_once(name, Path(tmp) / "p", Path(tmp) / "n", processes))
+            shared_numba = Path(tmp) / "n"
+            topo.append(_cold_once(name, Path(tmp) / "p2", shared_numba, processes))
+    rows = []
+    for mode, runs_ in (("fresh-machine", fresh), ("new-topology", topo)):
+        rows.append(_row(name, "cold-compile", mode, statistics.median(r["total"] for r in runs_), "s",
+                         compile_s=statistics.median(r["compile"] for r in runs_),
+                         model_s=statistics.median(r["model"] for r in runs_), processes=int(processes)))
+    return rows
+
+
+def bench_main_job(runs: int) -> list[dict]:
+    """Wall time [s] of ``parakin plan scenes/tripod-cell.toml``: empty caches, then filled."""
+    cold, warm = [], []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            env = {**os.environ, "PARAKIN_CACHE": str(Path(tmp) / "p"), "NUMBA_CACHE_DIR": str(Path(tmp) / "n")}
+            cmd = [sys.executable, "-m", "planner.commands.cli", "plan", str(REPO / "scenes" / "tripod-cell.toml"),
+                   "--out", str(Path(tmp) / "out.json")]
+            for target in (cold, warm, warm):
+                t0 = time.perf_counter()
+                subprocess.run(cmd, env=env, capture_output=True, check=True, cwd=REPO)
+                target.append(time.perf_counter() - t0)
+    return [_row("tripod-cell", "plan", "cold", statistics.median(cold), "s"),
+            _row("tripod-cell", "plan", "warm", statistics.median(warm), "s")]
+
+
 def table(rows: list[dict]) -> str:
     out = []
     header = (f"{'robot':<12} {'stage':<15} {'mode':<7} {'parakin':>10} {'lambdify-numpy':>15} "
               f"{'closed-form':>12} {'x lambdify':>11} {'x closed':>9}")
     out.append(header)
     out.append("-" * len(header))
-    keys = sorted({(r["robot"], r["stage"], r["mode"]) for r in rows},
+    per_state = [r for r in rows if r["per_state_us"] is not None]
+    keys = sorted({(r["robot"], r["stage"], r["mode"]) for r in per_state},
                   key=lambda t: (t[0], ["fj", "ik", "singularity", "ik+singularity"].index(t[1]), t[2] != "single"))
     for robot, stage, mode in keys:
-        v = {r["impl"]: r["per_state_us"] for r in rows if (r["robot"], r["stage"], r["mode"]) == (robot, stage, mode)}
+        v = {r["impl"]: r["per_state_us"] for r in per_state
+             if (r["robot"], r["stage"], r["mode"]) == (robot, stage, mode)}
         pk, ln, cf = v.get("parakin"), v.get("lambdify-numpy"), v.get("closed-form-numpy")
 
         def fmt(x):
@@ -397,6 +497,15 @@ def table(rows: list[dict]) -> str:
         sp_l = f"{ln / pk:.0f}x" if pk and ln else "-"
         sp_c = f"{cf / pk:.1f}x" if pk and cf else "-"
         out.append(f"{robot:<12} {stage:<15} {mode:<7} {fmt(pk):>10} {fmt(ln):>15} {fmt(cf):>12} {sp_l:>11} {sp_c:>9}")
+    other = [r for r in rows if r["per_state_us"] is None]
+    if other:
+        out.append("")
+        out.append(f"{'robot':<20} {'stage':<14} {'mode':<14} {'value':>10}  detail")
+        for r in other:
+            detail = ", ".join(f"{k} {r[k]:.3g}" for k in ("compile_s", "model_s") if k in r)
+            if "processes" in r:
+                detail += f", {r['processes']} compile process(es)"
+            out.append(f"{r['robot']:<20} {r['stage']:<14} {r['mode']:<14} {r['value']:>8.3g} {r['unit']:<2} {detail}")
     return "\n".join(out)
 
 
@@ -406,6 +515,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="FILE", help="write {'rows': [...]} to FILE")
     ap.add_argument("--quick", action="store_true", help="fewer states and repeats")
     ap.add_argument("--threads", type=int, default=None, help="numba threads for the batch mode")
+    ap.add_argument("--cold", action="store_true", help="add the cold-compile rows (fresh subprocesses, minutes)")
+    ap.add_argument("--cold-runs", type=int, default=1, help="runs per robot of the cold-compile rows")
+    ap.add_argument("--cold-robots", default="all", help="comma-separated robots of the cold rows (default all)")
+    ap.add_argument("--main-job", action="store_true", help="add the plan rows of the README's main job")
+    ap.add_argument("--skip-per-state", action="store_true", help="only the per-robot rows")
     args = ap.parse_args(argv)
     if args.threads:
         import numba
@@ -414,8 +528,17 @@ def main(argv: list[str] | None = None) -> int:
     names = [n for n in ("3sps-paper", "6ups") if n in library_names()]
     t0 = time.time()
     rows = []
-    for name in names:
-        rows += bench_robot(name, args.quick)
+    if not args.skip_per_state:
+        for name in names:
+            rows += bench_robot(name, args.quick)
+    for name in sorted(VARIANTS):
+        rows.append(bench_reparametrize(name, args.quick))
+    if args.cold:
+        cold = sorted(VARIANTS) if args.cold_robots == "all" else args.cold_robots.split(",")
+        for name in cold:
+            rows += bench_cold(name, args.cold_runs, os.environ.get("PARAKIN_COMPILE_PROCESSES", "2"))
+    if args.main_job:
+        rows += bench_main_job(args.cold_runs)
     import numba
 
     print(f"per-state times [us], median of repeats; numba {numba.__version__}, "
@@ -429,4 +552,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(argv=None))

@@ -10,8 +10,8 @@ import pytest
 from geometries import CASES, case_id, robot_at
 from numba import njit
 
-from kinematics import singularity_report, solve_closure
 from kinematics import kernels as kn
+from kinematics import singularity_report, solve_closure
 from kinematics.kernels import numerics
 from kinematics.model.parametric import ParametricModel
 

@@ -39,12 +39,15 @@ def test_numbers_names_and_radii_do_not_change_the_kernel_key():
     """Two mechanisms differing in numbers, link names or collision radii have one topology and one key."""
     base = load_mechanism("3sps-paper")
     other = load_mechanism("3sps-paper", {"side": 61.0, "hx": 40.0, "stroke_max": 70.0, "leg_radius": 3.0})
+    def x(name: str) -> str:
+        return name if name == "base" else f"{name}_x"
+
     renamed = dataclasses.replace(
         base, name="renamed",
-        links=tuple(dataclasses.replace(ln, name=f"{ln.name}_x", **({"father": f"{ln.father}_x"} if getattr(
-            ln, "father", "base") != "base" else {})) for ln in base.links),
-        constraints=tuple(dataclasses.replace(c, first=f"{c.first}_x", second=f"{c.second}_x") for c in base.constraints),
-        reference=tuple((f"{lab.split('.')[0]}_x.{lab.split('.')[1]}", v) for lab, v in base.reference))
+        links=tuple(dataclasses.replace(ln, name=x(ln.name), **({"father": x(ln.father)} if hasattr(ln, "father")
+                                                                  else {})) for ln in base.links),
+        constraints=tuple(dataclasses.replace(c, first=x(c.first), second=x(c.second)) for c in base.constraints),
+        reference=tuple((f"{x(lab.split('.')[0])}.{lab.split('.')[1]}", v) for lab, v in base.reference))
     assert other.geometry_vector().tolist() != base.geometry_vector().tolist()
     assert base.topology() == other.topology() == renamed.topology()
     assert kn.cache_key(base) == kn.cache_key(other) == kn.cache_key(renamed)

@@ -121,7 +121,8 @@ def bind(model, analysis, addresses: dict[str, int]) -> Binding:
     """The :class:`Binding` of ``model`` (a BoundModel) at its assembled reference ``analysis.x``.
 
     ``addresses``: of the topology's compiled ``fj`` and ``weld`` (0 when it has none) and of
-    the shared steps ``newton_step``, ``checks_step``, ``elimination_step``.
+    the shared steps ``newton_step``, ``checks_step``, ``elimination_step`` and
+    ``redundant_step`` (0 when the geometry has no redundant equation).
     """
     st = build_structure(model, analysis)
     x_ref = np.array(st.x_ref)
@@ -140,7 +141,7 @@ def bind(model, analysis, addresses: dict[str, int]) -> Binding:
         L.G_NOUT: st.n_out, L.G_RANK_N: st.rank_N, L.G_RANK_A: st.rank_A, L.G_RANK_B: st.rank_B,
         L.G_NRED: st.n_redundant, L.G_FLIP: flip, L.G_NWELD: n_weld, L.G_FJ: addresses["fj"],
         L.G_WELD: addresses["weld"], L.G_NEWTON: addresses["newton_step"], L.G_CHECKS: addresses["checks_step"],
-        L.G_ELIMINATE: addresses["elimination_step"], **scratch,
+        L.G_ELIMINATE: addresses["elimination_step"], L.G_REDUNDANT: addresses["redundant_step"], **scratch,
     }
     gf, gi = _pack(st, _int_arrays(st, ref_sig), floats, scalars)
     return Binding(st, gf, gi, ref_sig)

@@ -52,8 +52,9 @@ any change to them gives a new key."""
 SHARED_SOURCES = ("kernels/routines.py", "kernels/numerics.py", "kernels/layout.py", "kernels/chain.py")
 """Modules whose source shapes the compiled shared routines: a change discards their numba cache."""
 
-MANIFEST = "parakin-manifest.json"
-"""Name of the manifest of numba files in each numba cache directory used."""
+MANIFEST_SUFFIX = ".parakin.json"
+"""Suffix of the manifest of one function's numba files, next to them (one per function, so that
+processes compiling different functions at once never write the same manifest)."""
 
 _lock = threading.RLock()
 
@@ -288,9 +289,14 @@ def _numba_files(cache_path: Path, py_func) -> list[Path]:
     return sorted(cache_path.glob(f"{stem}.{py_func.__qualname__}-*.nb[ic]"))
 
 
-def _read_manifest(cache_path: Path) -> dict:
+def _manifest_path(cache_path: Path, py_func) -> Path:
+    stem = Path(py_func.__code__.co_filename).stem
+    return cache_path / f"{stem}.{py_func.__qualname__}{MANIFEST_SUFFIX}"
+
+
+def _read_manifest(cache_path: Path, py_func) -> dict:
     try:
-        data = json.loads((cache_path / MANIFEST).read_text(encoding="utf-8"))
+        data = json.loads(_manifest_path(cache_path, py_func).read_text(encoding="utf-8"))
         return data if isinstance(data, dict) else {}
     except (OSError, UnicodeDecodeError, ValueError):
         return {}
@@ -301,7 +307,7 @@ def _check_numba_files(cache_path: Path, py_func, sources: str) -> None:
     files = _numba_files(cache_path, py_func)
     if not files:
         return
-    manifest = _read_manifest(cache_path)
+    manifest = _read_manifest(cache_path, py_func)
     corrupted = []
     trusted = True
     for f in files:
@@ -330,12 +336,31 @@ def _record_numba_files(cache_path: Path, py_func, sources: str) -> None:
     files = _numba_files(cache_path, py_func)
     if not files:
         return
-    manifest = _read_manifest(cache_path)
+    manifest = {}
     for f in files:
         with contextlib.suppress(OSError):
             manifest[f.name] = {"sha256": _sha(f.read_bytes()), "sources": sources}
     with contextlib.suppress(OSError):
-        write_atomic(cache_path / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True).encode("utf-8"))
+        write_atomic(_manifest_path(cache_path, py_func),
+                     json.dumps(manifest, indent=1, sort_keys=True).encode("utf-8"))
+
+
+def is_cached(py_func, sources: str) -> bool:
+    """True when ``py_func``'s numba files exist and are all recorded with their sha256 and ``sources``."""
+    from numba.core.caching import FunctionCache
+
+    cache_path = Path(FunctionCache(py_func).cache_path)
+    files = _numba_files(cache_path, py_func)
+    manifest = _read_manifest(cache_path, py_func)
+    for f in files:
+        entry = manifest.get(f.name)
+        try:
+            if not isinstance(entry, dict) or entry.get("sources") != sources or \
+                    entry.get("sha256") != _sha(f.read_bytes()):
+                return False
+        except OSError:
+            return False
+    return bool(files)
 
 
 def _say_compiling(cache_path: Path, py_func, what: str) -> None:

@@ -113,7 +113,9 @@ G_CHECKS = 17
 """Address of the shared compiled checks (weld, measures, working mode, limits)."""
 G_ELIMINATE = 18
 """Address of the shared compiled elimination (O, A, B)."""
-N_SCALARS = 19
+G_REDUNDANT = 19
+"""Address of the shared compiled removal of redundant directions (0 when the geometry has none)."""
+N_SCALARS = 20
 
 GI_ARRAYS = ("ACT", "PAS", "OPS", "IK_ROWS", "IK_NR", "IK_COLS", "IK_NC", "FK_ROWS", "FK_NR", "FK_COLS",
              "FK_NC", "NB_ROWS", "NB_NR", "NB_COLS", "NB_NC", "NB_RANK", "NB_PIV", "REF_SIG", "CONE_RX",

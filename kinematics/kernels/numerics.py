@@ -349,14 +349,12 @@ def null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PI
 
 
 @_jit
-def oriented_elimination(Es, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, RANK_N, N_RED,
-                         n_eq, O_REF, FLIP, O, A, B, Wm, vm, im):
-    """Oriented left null space O of the scaled N, A = O^T K, B = O^T M; returns sigma_N.
+def oriented_null_space(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, RANK_N, n_eq, FLIP, Wm, vm, im):
+    """O0 = Wm[0][:, :k0]: the oriented left null space of the scaled N, k0 = n_eq - rank N; returns sigma_N.
 
-    ``Es`` is the scaled E_k (n_rows, n_x). Outputs ``O`` (n_rows, k), ``A`` (k, n_op),
-    ``B`` (k, n_a), k = n_eq - rank N - n_red; rows of F outside every block of N (the
-    geometry's trivial rows) get zeros in O. Scratch: ``Wm`` (>= 6, MM, MM), ``vm`` (>= 2,
-    MV2) and ``im`` (>= 3, MV2).
+    ``Es`` is the scaled E_k (n_rows, n_x); rows of F outside every block of N (the
+    geometry's trivial rows) get zeros in O0; ``im[1][t]`` receives the block of column t.
+    Scratch: ``Wm`` (>= 4, MM, MM), ``vm`` (>= 2, MV2) and ``im`` (>= 3, MV2).
     """
     n_rows = Es.shape[0]
     k0 = n_eq - RANK_N
@@ -364,24 +362,12 @@ def oriented_elimination(Es, ACT, PAS, OPS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_R
     for i in range(n_rows):
         for t in range(max(k0, 1)):
             O0[i, t] = 0.0
-    col_block = im[1]
-    n_sv = null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, col_block,
-                                Wm, vm, im)
+    n_sv = null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, im[1], Wm, vm, im)
     if FLIP < 0 and k0 > 0:
         # one global sign so that det([N_piv | O]) > 0 in X's own row and column order
         for i in range(n_rows):
             O0[i, k0 - 1] = -O0[i, k0 - 1]
-    sigma_n = math.inf if RANK_N == 0 else kth_largest(vm[1], n_sv, RANK_N)
-    k = k0 - N_RED
-    dense = N_RED > 0 and k0 > 0
-    if dense:
-        remove_redundant(Es, ACT, OPS, O0, k0, k, O_REF, O, Wm[4], Wm[5], Wm[1], vm[0], im[0])
-    else:
-        for i in range(n_rows):
-            for t in range(k):
-                O[i, t] = O0[i, t]
-    products(Es, ACT, OPS, O, k, A, B, NB_ROWS, NB_NR, col_block, dense)
-    return sigma_n
+    return math.inf if RANK_N == 0 else kth_largest(vm[1], n_sv, RANK_N)
 
 
 @_jit

@@ -1,6 +1,6 @@
 """The kernels' elimination and working-mode signature in numpy: reference for the generator, tests, benchmark.
 
-Same algorithm as :func:`kinematics.kernels.numerics.oriented_elimination`, with
+Same algorithm as :func:`kinematics.kernels.routines.elimination_step`, with
 numpy's SVD: O is oriented block by block (``det([N_piv | O_b]) > 0``), then by the
 global sign ``flip``, and, for an overconstrained model, against a reference basis.
 Binding a geometry (:mod:`kinematics.kernels.binding`) evaluates it at the reference

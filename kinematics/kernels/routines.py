@@ -7,14 +7,15 @@ comes in two arrays, ``gf`` (float64) and ``gi`` (int64), laid out by
 :mod:`kinematics.kernels.layout` and filled by :mod:`kinematics.kernels.binding`. So a
 new geometry, or a new robot of a known topology, compiles nothing.
 
-The work is cut into three *steps*, each a C-callable function (numba ``cfunc``) compiled
-on its own and called through its address, which ``gi`` carries: :func:`newton_step`
-(the damped Newton solve), :func:`elimination_step` (O, A, B, eq. 12-13) and
-:func:`checks_step` (false weld roots, the three measures, the working-mode signature, the
-limits). numba links every function a compiled function calls into it and optimizes it
-again there; calls through addresses keep each step compiled and optimized once, and the
-entry points below small. The steps read their arrays from ``gf``, ``gi`` and one float
-and one int workspace per solve (``wf``, ``wi``), all described in ``gi``.
+The work is cut into *steps*, each a C-callable function (numba ``cfunc``) compiled on
+its own and called through its address, which ``gi`` carries: :func:`newton_step` (the
+damped Newton solve), :func:`elimination_step` (O, A, B, eq. 12-13), :func:`checks_step`
+(false weld roots, the three measures, the working-mode signature, the limits) and, for
+overconstrained geometries only, :func:`redundant_step`. numba links every function a
+compiled function calls into it and optimizes it again there; calls through addresses keep
+each step compiled and optimized once, and the entry points below small. The steps read
+their arrays from ``gf``, ``gi`` and one float and one int workspace per solve (``wf``,
+``wi``), all described in ``gi``.
 
 Entry points (compiled on first use for one signature, cached on disk):
 
@@ -165,7 +166,8 @@ def newton_step(gf_p, gi_p, wf_p, wi_p, x_p, params_p, unused_p, mode):
     base = L.A_IK_ROWS if mode == L.IK else L.A_FK_ROWS
     rows, nr, cols, nc = ints2(gi, base), ints(gi, base + 3), ints2(gi, base + 6), ints(gi, base + 9)
     RS, CS = floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS)
-    fb, Jb, Wn, vn = scratch(wf, gi, L.W_F)[0], scratch(wf, gi, L.W_J), scratch(wf, gi, L.W_WN), scratch(wf, gi, L.W_VN)[0]
+    fb, Jb = scratch(wf, gi, L.W_F)[0], scratch(wf, gi, L.W_J)
+    Wn, vn = scratch(wf, gi, L.W_WN), scratch(wf, gi, L.W_VN)[0]
     n_x = x.shape[0]
     dx, xn = vn[1][:n_x], vn[2][:n_x]
     cur = 0
@@ -203,7 +205,12 @@ def newton_step(gf_p, gi_p, wf_p, wi_p, x_p, params_p, unused_p, mode):
 
 
 def elimination_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, cur):
-    """Scaled E_k (ES), oriented O, A, B (eq. 12-13) from E_k in J buffer ``cur``; sigma_N to SCALARS."""
+    """Scaled E_k (ES), oriented O, A = O^T K, B = O^T M (eq. 12-13) from E_k in J buffer ``cur``.
+
+    sigma_N goes to SCALARS. O is O0, the oriented left null space of N block by block,
+    unless the geometry has redundant equations: then their directions are removed by the
+    separately compiled :func:`redundant_step` (compiled only for such geometries).
+    """
     gf, gi, wf, wi = arrays(gf_p, gi_p, wf_p, wi_p)
     J = scratch(wf, gi, L.W_J)[cur]
     Es = scratch(wf, gi, L.W_ES)[0]
@@ -211,13 +218,34 @@ def elimination_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, cur):
     for i in range(J.shape[0]):
         for j in range(J.shape[1]):
             Es[i, j] = J[i, j] * RS[i] * CS[j]
-    sn = rt.oriented_elimination(
-        Es, ints(gi, L.A_ACT), ints(gi, L.A_PAS), ints(gi, L.A_OPS), ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR),
-        ints2(gi, L.A_NB_COLS), ints(gi, L.A_NB_NC), ints(gi, L.A_NB_RANK), ints2(gi, L.A_NB_PIV),
-        gi[L.G_RANK_N], gi[L.G_NRED], gi[L.G_NEQ], floats2(gf, gi, L.F_O_REF), gi[L.G_FLIP],
-        scratch(wf, gi, L.W_O)[0], scratch(wf, gi, L.W_A)[0], scratch(wf, gi, L.W_B)[0], scratch(wf, gi, L.W_WM),
-        scratch(wf, gi, L.W_VM)[0], scratch(wi, gi, L.W_IM)[0])
+    Wm, vm, im = scratch(wf, gi, L.W_WM), scratch(wf, gi, L.W_VM)[0], scratch(wi, gi, L.W_IM)[0]
+    sn = rt.oriented_null_space(
+        Es, ints(gi, L.A_PAS), ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR), ints2(gi, L.A_NB_COLS),
+        ints(gi, L.A_NB_NC), ints(gi, L.A_NB_RANK), ints2(gi, L.A_NB_PIV), gi[L.G_RANK_N], gi[L.G_NEQ],
+        gi[L.G_FLIP], Wm, vm, im)
+    k0 = gi[L.G_NEQ] - gi[L.G_RANK_N]
+    k = k0 - gi[L.G_NRED]
+    O = scratch(wf, gi, L.W_O)[0]
+    dense = gi[L.G_NRED] > 0 and k0 > 0
+    if dense:
+        call_step(gi[L.G_REDUNDANT], gf, gi, wf, wi, gf, gf, gf, k0)
+    else:
+        for i in range(Es.shape[0]):
+            for t in range(k):
+                O[i, t] = Wm[0][i, t]
+    rt.products(Es, ints(gi, L.A_ACT), ints(gi, L.A_OPS), O, k, scratch(wf, gi, L.W_A)[0], scratch(wf, gi, L.W_B)[0],
+                ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR), im[1], dense)
     scratch(wf, gi, L.W_SCALARS)[0, 0][L.S_SIGMA_N] = sn
+    return 0
+
+
+def redundant_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, k0):
+    """O <- the directions of O0 (the k0 columns of WM[0]) that carry M and K, oriented against O_REF."""
+    gf, gi, wf, wi = arrays(gf_p, gi_p, wf_p, wi_p)
+    Wm, vm, im = scratch(wf, gi, L.W_WM), scratch(wf, gi, L.W_VM)[0], scratch(wi, gi, L.W_IM)[0]
+    rt.remove_redundant(scratch(wf, gi, L.W_ES)[0], ints(gi, L.A_ACT), ints(gi, L.A_OPS), Wm[0], k0,
+                        k0 - gi[L.G_NRED], floats2(gf, gi, L.F_O_REF), scratch(wf, gi, L.W_O)[0], Wm[4], Wm[5],
+                        Wm[1], vm[0], im[0])
     return 0
 
 
@@ -307,7 +335,9 @@ def checks_step(gf_p, gi_p, wf_p, wi_p, x_p, params_p, info_p, cur):
 
 
 STEPS = ("newton_step", "elimination_step", "checks_step")
-"""The steps, compiled as cfuncs (:data:`STEP_SIGNATURE`) by :func:`kinematics.kernels.cache.compiled_step`."""
+"""The steps every geometry needs, compiled as cfuncs (:data:`STEP_SIGNATURE`, :data:`STEP_OPTIONS`)."""
+REDUNDANT_STEP = "redundant_step"
+"""The step only overconstrained geometries need (compiled the first time one is bound)."""
 
 
 # -- entry points --------------------------------------------------------------------------

@@ -17,7 +17,12 @@ building one for a new geometry compiles nothing.
 """
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
+import os
+import subprocess
+import sys
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +35,18 @@ from ..analysis.singularity import DEFAULT_THRESHOLD
 from ..description.topology import ConstraintKind, JointKind, SerialLink
 from . import layout, routines
 from .binding import Binding, bind
-from .cache import CacheState, compiled_cfunc, compiled_entry, import_file, module_sha, prepare, shared_sources
+from .cache import (
+    CacheState,
+    compiled_cfunc,
+    compiled_entry,
+    import_file,
+    is_cached,
+    module_sha,
+    prepare,
+    shared_sources,
+)
+
+_log = logging.getLogger(__name__)
 
 _F1, _F2, _F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
 _I1 = types.int64[::1]
@@ -54,15 +70,69 @@ def entry(name: str):
 
 _steps: dict[str, object] = {}
 
+BACKGROUND_STEPS = ("elimination_step",)
+"""Steps compiled in a worker process, while this one compiles the others, when none is cached
+(a fresh machine): numba compiles on one core, and the steps are independent."""
 
-def step_addresses() -> dict[str, int]:
-    """Addresses of the shared compiled steps of :mod:`kinematics.kernels.routines`, compiled once (checked)."""
+
+def _compile_processes() -> int:
+    """Processes that may compile at once: ``$PARAKIN_COMPILE_PROCESSES``, default min(2, CPUs)."""
+    value = os.environ.get("PARAKIN_COMPILE_PROCESSES", "")
+    try:
+        return max(1, int(value)) if value else min(2, os.cpu_count() or 1)
+    except ValueError:
+        return 1
+
+
+def _step(name: str):
+    return getattr(routines, name)
+
+
+def compile_steps(names) -> None:
+    """Compile (or load, checked) the steps ``names`` in this process."""
     with _functions_lock:
-        for name in routines.STEPS:
+        for name in names:
             if name not in _steps:
-                _steps[name] = compiled_cfunc(getattr(routines, name), routines.STEP_SIGNATURE, shared_sources(),
+                _steps[name] = compiled_cfunc(_step(name), routines.STEP_SIGNATURE, shared_sources(),
                                               f"the shared kinematics routine {name}", **routines.STEP_OPTIONS)
-        return {name: fn.address for name, fn in _steps.items()}
+
+
+def _start_workers(names: list[str]) -> dict[str, subprocess.Popen]:
+    """Worker processes compiling the BACKGROUND_STEPS among ``names`` that are not cached."""
+    if _compile_processes() < 2:
+        return {}
+    sources = shared_sources()
+    uncached = [n for n in names if not is_cached(_step(n), sources)]
+    todo = [n for n in uncached if n in BACKGROUND_STEPS]
+    if len(todo) == len(uncached):  # nothing to compile here meanwhile: no gain from a second process
+        return {}
+    workers = {}
+    package_root = str(Path(__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)}
+    for name in todo:
+        _log.info("compiling the shared kinematics routine %s in a second process", name)
+        with contextlib.suppress(OSError):
+            workers[name] = subprocess.Popen([sys.executable, "-m", "kinematics.kernels.compile_worker", name],
+                                             env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+    return workers
+
+
+def step_addresses(redundant: bool = False) -> dict[str, int]:
+    """Addresses of the shared compiled steps, compiled once per machine (checked), loaded once per process.
+
+    On a fresh machine the BACKGROUND_STEPS compile in a worker process meanwhile; if it
+    fails, they compile here.
+    """
+    names = [*routines.STEPS, *([routines.REDUNDANT_STEP] if redundant else [])]
+    with _functions_lock:
+        missing = [n for n in names if n not in _steps]
+        workers = _start_workers(missing) if missing else {}
+        compile_steps([n for n in missing if n not in workers])
+        for worker in workers.values():
+            worker.wait()
+        compile_steps(missing)
+        return {name: _steps[name].address for name in names} | \
+            ({} if redundant else {routines.REDUNDANT_STEP: 0})
 
 
 @dataclass
@@ -285,8 +355,10 @@ def load_kernels(model, analysis=None, *, state: CacheState | None = None,
         analysis = analyze(model)
     elif callable(analysis):
         analysis = analysis()
+    redundant = analysis.n_equations > analysis.rank_Ek
+    addresses = step_addresses(redundant)
     fj, weld = topology_functions(state).addresses
-    return Kernels(model, bind(model, analysis, {"fj": fj, "weld": weld, **step_addresses()}), state)
+    return Kernels(model, bind(model, analysis, {"fj": fj, "weld": weld, **addresses}), state)
 
 
 def _limit_names(model, st) -> tuple[str, ...]:

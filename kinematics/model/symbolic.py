@@ -16,7 +16,6 @@ from ..description.topology import (
     ConstraintKind,
     JointKind,
     Mechanism,
-    MobileLink,
     Placement,
     SerialLink,
     VariableKind,
