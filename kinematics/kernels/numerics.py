@@ -7,8 +7,8 @@ They are called only from :mod:`kinematics.kernels.routines`, whose entry points
 ones compiled and cached: a helper is compiled with the entry that calls it, once per
 machine, whatever the robot. Integer sizes come as int64 arguments, never as literals,
 so that every helper has one signature. Closed forms are kept only where they pay at run
-time on the common robots: the cross product of a 3x2 leg block of N, the 2x2 singular
-values.
+time on the common robots: the cross product of a 3x2 leg block of N, the 2x2 and 3x3
+singular values.
 """
 
 from __future__ import annotations
@@ -77,6 +77,42 @@ def lu_solve(A, b, n):
 
 
 @_jit
+def solve_small(A, b, n):
+    """Solve A[:n, :n] y = b[:n] in place: adjugate for n <= 3 (a leg's block), else LU; False when singular."""
+    if n == 1:
+        if A[0, 0] == 0.0:
+            return False
+        b[0] /= A[0, 0]
+        return True
+    if n == 2:
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        scale = max(abs(A[0, 0]), abs(A[0, 1]), abs(A[1, 0]), abs(A[1, 1]))
+        if abs(det) <= 1e-14 * scale * scale:
+            return False
+        b[0], b[1] = (A[1, 1] * b[0] - A[0, 1] * b[1]) / det, (A[0, 0] * b[1] - A[1, 0] * b[0]) / det
+        return True
+    if n == 3:
+        c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+        c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+        c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+        det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+        scale = 0.0
+        for i in range(3):
+            for j in range(3):
+                scale = max(scale, abs(A[i, j]))
+        if abs(det) > 1e-14 * scale * scale * scale:
+            b0, b1, b2 = b[0], b[1], b[2]
+            b[0] = (c00 * b0 + (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) * b1
+                    + (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]) * b2) / det
+            b[1] = (c01 * b0 + (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) * b1
+                    + (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]) * b2) / det
+            b[2] = (c02 * b0 + (A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]) * b1
+                    + (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) * b2) / det
+            return True
+    return lu_solve(A, b, n)
+
+
+@_jit
 def det_sign(A, n):
     """Sign of det A[:n, :n] (partial pivoting; A is overwritten); 0 when exactly singular."""
     sign = 1
@@ -101,15 +137,17 @@ def det_sign(A, n):
 
 
 @_jit
-def jacobi(W, d, m, V, s):
+def jacobi(W, d, m, V, want_v, s):
     """One-sided (Hestenes) Jacobi on the m columns of W[:d, :m], in place.
 
     On return the columns are orthogonal, ``s[:m]`` holds their norms (the singular values
-    of the input, unsorted) and ``V[:m, :m]`` the rotation with ``W_in V = W_out``.
+    of the input, unsorted) and, when ``want_v``, ``V[:m, :m]`` the rotation with
+    ``W_in V = W_out``.
     """
-    for i in range(m):
-        for j in range(m):
-            V[i, j] = 1.0 if i == j else 0.0
+    if want_v:
+        for i in range(m):
+            for j in range(m):
+                V[i, j] = 1.0 if i == j else 0.0
     frob = 0.0
     for j in range(m):
         for i in range(d):
@@ -135,8 +173,9 @@ def jacobi(W, d, m, V, s):
                 sn = c * t
                 for i in range(d):
                     W[i, p], W[i, q] = c * W[i, p] - sn * W[i, q], sn * W[i, p] + c * W[i, q]
-                for i in range(m):
-                    V[i, p], V[i, q] = c * V[i, p] - sn * V[i, q], sn * V[i, p] + c * V[i, q]
+                if want_v:
+                    for i in range(m):
+                        V[i, p], V[i, q] = c * V[i, p] - sn * V[i, q], sn * V[i, p] + c * V[i, q]
         if not rotated:
             break
     for j in range(m):
@@ -193,7 +232,7 @@ def block_newton_step(J, f, RS, CS, rows, nr, cols, nc, dx, W, G, v):
             v[i] = -f[r] * RS[r]
             for j in range(n):
                 W[i, j] = J[r, cols[b, j]] * RS[r] * CS[cols[b, j]]
-        if m == n and lu_solve(W, v, n):
+        if m == n and solve_small(W, v, n):
             for j in range(n):
                 dx[cols[b, j]] = v[j] * CS[cols[b, j]]
         else:
@@ -300,7 +339,7 @@ def jacobi_null_block(Es, rows, cols, piv, b, m, n, r, O0, col, svals, n_sv, W, 
     for j in range(n):
         for i in range(m):
             W[j, i] = Es[rows[b, i], cols[j]]
-    jacobi(W, n, m, V, s)
+    jacobi(W, n, m, V, True, s)
     order_descending(s, m, order)
     for t in range(min(m, n)):
         svals[n_sv] = s[order[t]]
@@ -387,7 +426,7 @@ def remove_redundant(Es, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, order):
             for i in range(n_rows):
                 a += O0[i, t] * Es[i, c]
             C[j, t] = a
-    jacobi(C, p, k0, V2, s)
+    jacobi(C, p, k0, V2, True, s)
     order_descending(s, k0, order)
     for i in range(n_rows):
         for t in range(k):
@@ -427,8 +466,50 @@ def products(Es, ACT, OPS, O, k, A, B, NB_ROWS, NB_NR, col_block, dense):
 
 
 @_jit
+def singular_values_3x3(W):
+    """Singular values (s1 >= s2 >= s3) of the 3x3 W[:3, :3] in closed form, or ok=False.
+
+    s1, s2 come from the eigenvalues of W^T W (trigonometric method) and
+    s3 = |det W| / (s1 s2), which stays accurate to ~eps * s1 even when s3 is tiny. The
+    trigonometric method loses accuracy when two eigenvalues nearly coincide (|r| -> 1) or
+    s2 is tiny; then ok is False and the caller uses Jacobi. Returns (ok, s1, s2, s3).
+    """
+    g00 = W[0, 0] * W[0, 0] + W[1, 0] * W[1, 0] + W[2, 0] * W[2, 0]
+    g11 = W[0, 1] * W[0, 1] + W[1, 1] * W[1, 1] + W[2, 1] * W[2, 1]
+    g22 = W[0, 2] * W[0, 2] + W[1, 2] * W[1, 2] + W[2, 2] * W[2, 2]
+    g01 = W[0, 0] * W[0, 1] + W[1, 0] * W[1, 1] + W[2, 0] * W[2, 1]
+    g02 = W[0, 0] * W[0, 2] + W[1, 0] * W[1, 2] + W[2, 0] * W[2, 2]
+    g12 = W[0, 1] * W[0, 2] + W[1, 1] * W[1, 2] + W[2, 1] * W[2, 2]
+    det = (W[0, 0] * (W[1, 1] * W[2, 2] - W[1, 2] * W[2, 1])
+           - W[0, 1] * (W[1, 0] * W[2, 2] - W[1, 2] * W[2, 0])
+           + W[0, 2] * (W[1, 0] * W[2, 1] - W[1, 1] * W[2, 0]))
+    q = (g00 + g11 + g22) / 3.0
+    p1 = g01 * g01 + g02 * g02 + g12 * g12
+    d0, d1, d2 = g00 - q, g11 - q, g22 - q
+    p = math.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1) / 6.0)
+    if p <= 1e-14 * q:
+        s = math.sqrt(max(q, 0.0))
+        return True, s, s, s
+    r = (d0 * (d1 * d2 - g12 * g12) - g01 * (g01 * d2 - g12 * g02) + g02 * (g01 * g12 - d1 * g02)) / (2.0 * p * p * p)
+    if abs(r) > 0.9:
+        return False, 0.0, 0.0, 0.0
+    phi = math.acos(r) / 3.0
+    lam1 = q + 2.0 * p * math.cos(phi)
+    lam3 = q + 2.0 * p * math.cos(phi + 2.0943951023931957)
+    lam2 = 3.0 * q - lam1 - lam3
+    if not (lam2 > 1e-6 * lam1):
+        return False, 0.0, 0.0, 0.0
+    s1 = math.sqrt(lam1)
+    s2 = math.sqrt(lam2)
+    return True, s1, s2, abs(det) / (s1 * s2)
+
+
+@_jit
 def ranked_singular_value(X, rank, W, V, s):
-    """The rank-th singular value of X (inf when rank is 0, 0 when X has fewer); W, V, s scratch."""
+    """The rank-th singular value of X (inf when rank is 0, 0 when X has fewer); W, V, s scratch.
+
+    Closed forms for 2x2 and (when well-conditioned) 3x3, one-sided Jacobi otherwise.
+    """
     if rank <= 0:
         return math.inf
     d, m = X.shape[0], X.shape[1]
@@ -442,13 +523,17 @@ def ranked_singular_value(X, rank, W, V, s):
                 W[j, i] = X[i, j]
             else:
                 W[i, j] = X[i, j]
+    if dd == 3 and mm == 3:
+        ok, s1, s2, s3 = singular_values_3x3(W)
+        if ok:
+            return s1 if rank == 1 else (s2 if rank == 2 else s3)
     if dd == 2 and mm == 2:
         a, b, c, e = W[0, 0], W[0, 1], W[1, 0], W[1, 1]
         p = math.sqrt((a + e) * (a + e) + (b - c) * (b - c))
         q = math.sqrt((a - e) * (a - e) + (b + c) * (b + c))
         s1 = 0.5 * (p + q)
         return s1 if rank == 1 else (abs(a * e - b * c) / s1 if s1 > 0.0 else 0.0)
-    jacobi(W, dd, mm, V, s)
+    jacobi(W, dd, mm, V, False, s)
     return kth_largest(s, mm, rank)
 
 

@@ -18,6 +18,7 @@ building one for a new geometry compiles nothing.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import math
 import os
@@ -237,9 +238,25 @@ class Kernels:
         return self._solve(self._no_target, np.ascontiguousarray(x, dtype=float), params,
                            np.empty(self.n_x), info, layout.MEASURE, self.gf, self.gi)
 
+    @functools.cached_property
+    def _solve_batch(self):
+        return entry("solve_batch")
+
+    @functools.cached_property
+    def _evaluate(self):
+        return entry("evaluate")
+
+    @functools.cached_property
+    def _evaluate_batch(self):
+        return entry("evaluate_batch")
+
+    @functools.cached_property
+    def _eliminate(self):
+        return entry("eliminate")
+
     def solve_batch(self, T, G, params, X_out, INFO, ST, mode) -> None:
         """:meth:`solve` over rows: T (n, n_target), G (1 or n, n_x), X_out (n, n_x), INFO (n, n_info), ST (n,)."""
-        entry("solve_batch")(T, G, params, X_out, INFO, ST, mode, self.gf, self.gi)
+        self._solve_batch(T, G, params, X_out, INFO, ST, mode, self.gf, self.gi)
 
     def ik_batch(self, X_op, G, params, X_out, INFO, ST) -> None:
         """IK of every row of X_op (n, n_op) from G (1 or n, n_x) into X_out, INFO, ST (n,)."""
@@ -256,11 +273,11 @@ class Kernels:
 
     def fj_eval(self, x, f, J) -> None:
         """F (n_rows,) and the non-zero entries of E_k (n_rows, n_x) at x into f, J (the topology's rows)."""
-        entry("evaluate")(x, f, J, self.gf, self.gi)
+        self._evaluate(x, f, J, self.gf, self.gi)
 
     def fj_batch(self, X, F, E) -> None:
         """F (n, n_rows) and E_k (n, n_rows, n_x) at the rows of X (n, n_x)."""
-        entry("evaluate_batch")(X, F, E, self.gf, self.gi)
+        self._evaluate_batch(X, F, E, self.gf, self.gi)
 
     # -- helpers -----------------------------------------------------------------------
     @staticmethod
@@ -307,7 +324,7 @@ class Kernels:
         O = np.empty((self.n_rows, max(self.n_out, 1)))
         A = np.empty((self.n_out, len(self.operational)))
         B = np.empty((self.n_out, len(self.active)))
-        sn = entry("eliminate")(np.ascontiguousarray(x, dtype=float), Es, O, A, B, self.gf, self.gi)
+        sn = self._eliminate(np.ascontiguousarray(x, dtype=float), Es, O, A, B, self.gf, self.gi)
         return Es[self.kept], O[self.kept, : self.n_out], A, B, float(sn)
 
     def limit_name(self, code: int) -> str:
