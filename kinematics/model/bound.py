@@ -127,20 +127,29 @@ class BoundModel:
         """Rows of F."""
         return len(self.rows)
 
+    @functools.cached_property
+    def _by_name(self) -> dict[str, Variable]:
+        return {v.label: v for v in self.variables} | {v.name: v for v in self.variables}
+
     def variable(self, label_or_name: str) -> Variable:
         """Look a variable up by label ("leg1_p.z") or name ("x3")."""
-        for v in self.variables:
-            if label_or_name in (v.label, v.name):
-                return v
-        raise KeyError(label_or_name)
+        return self._by_name[label_or_name]
+
+    @functools.cached_property
+    def _length_rows(self) -> np.ndarray:
+        return np.array([r.is_length for r in self.rows], dtype=bool)
+
+    @functools.cached_property
+    def _length_columns(self) -> np.ndarray:
+        return np.array([v.is_length for v in self.variables], dtype=bool)
 
     def row_scale(self, length: float) -> np.ndarray:
         """Diagonal of the row scaling making E_k dimensionless: 1/L on length rows, (n_eq,)."""
-        return np.array([1.0 / length if r.is_length else 1.0 for r in self.rows])
+        return np.where(self._length_rows, 1.0 / length, 1.0)
 
     def column_scale(self, length: float) -> np.ndarray:
         """Diagonal of the column scaling: L on length variables, 1 on angles, (n_x,)."""
-        return np.array([length if v.is_length else 1.0 for v in self.variables])
+        return np.where(self._length_columns, length, 1.0)
 
     def reference_vector(self) -> np.ndarray:
         """The mechanism's reference configuration as a vector X, (n_x,)."""

@@ -8,8 +8,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import sympy as sp
-
 from kinematics import Robot, library_names
 
 
@@ -64,6 +62,8 @@ def report(robot: Robot) -> dict:
 
 
 def _text(robot: Robot) -> str:
+    import sympy as sp  # the expressions only: the CLI loads this module for every command
+
     m, a = robot.model, robot.analysis
     lines = [f"robot {robot.name}  ({robot.mechanism.source}; lengths in {robot.mechanism.length_unit})"]
     if robot.mechanism.description:
