@@ -74,7 +74,7 @@ def _scratch_shapes(st: KernelStructure, n_weld: int) -> dict[str, tuple[int, in
     k, n_op, n_a = st.n_out, len(st.operational), len(st.active)
     return {
         "F": (1, 2, st.n_rows), "J": (2, st.n_rows, st.n_x), "WN": (2, mb, mb), "VN": (1, 3, max(mb, st.n_x)),
-        "ES": (1, st.n_rows, st.n_x), "O": (1, st.n_rows, max(k, 1)), "A": (1, k, n_op), "B": (1, k, n_a),
+        "O": (1, st.n_rows, max(k, 1)), "A": (1, k, n_op), "B": (1, k, n_a),
         "WM": (6, mm, mm), "VM": (1, 2, mv2), "WV": (1, 1, max(n_weld, 1)), "SCALARS": (1, 1, 4),
         "IM": (1, 3, mv2),
     }

@@ -123,10 +123,10 @@ GI_ARRAYS = ("ACT", "PAS", "OPS", "IK_ROWS", "IK_NR", "IK_COLS", "IK_NC", "FK_RO
 """The int arrays of ``gi``, in order (2-D ones padded to their widest row)."""
 GF_ARRAYS = ("P", "RS", "CS", "LO", "HI", "CONE_COS", "O_REF")
 """The float arrays of ``gf``, in order."""
-WF_ARRAYS = ("F", "J", "WN", "VN", "ES", "O", "A", "B", "WM", "VM", "WV", "SCALARS")
+WF_ARRAYS = ("F", "J", "WN", "VN", "O", "A", "B", "WM", "VM", "WV", "SCALARS")
 """The float scratch arrays of one solve: F (2, n_rows), J (2, n_rows, n_x), WN (2, MB, MB),
-VN (3, max(MB, n_x)), ES (n_rows, n_x), O (n_rows, k), A (k, n_op), B (k, n_a), WM (6, MM,
-MM), VM (2, MV2), WV (n_weld,), SCALARS (4,)."""
+VN (3, max(MB, n_x)), O (n_rows, k), A (k, n_op), B (k, n_a), WM (6, MM, MM), VM (2, MV2),
+WV (n_weld,), SCALARS (4,)."""
 WI_ARRAYS = ("IM",)
 """The int scratch arrays of one solve: IM (3, MV2)."""
 (A_ACT, A_PAS, A_OPS, A_IK_ROWS, A_IK_NR, A_IK_COLS, A_IK_NC, A_FK_ROWS, A_FK_NR, A_FK_COLS, A_FK_NC,
@@ -137,7 +137,7 @@ WI_ARRAYS = ("IM",)
     N_SCALARS + 3 * (len(GI_ARRAYS) + k) for k in range(len(GF_ARRAYS)))
 """Descriptor slots (in ``gi``) of the float arrays in ``gf``."""
 _W0 = N_SCALARS + 3 * (len(GI_ARRAYS) + len(GF_ARRAYS))
-(W_F, W_J, W_WN, W_VN, W_ES, W_O, W_A, W_B, W_WM, W_VM, W_WV, W_SCALARS) = (
+(W_F, W_J, W_WN, W_VN, W_O, W_A, W_B, W_WM, W_VM, W_WV, W_SCALARS) = (
     _W0 + 4 * k for k in range(len(WF_ARRAYS)))
 """Descriptor slots (offset, d0, d1, d2) of the float scratch arrays."""
 W_IM = _W0 + 4 * len(WF_ARRAYS)

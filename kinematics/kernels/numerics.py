@@ -114,7 +114,16 @@ def solve_small(A, b, n):
 
 @_jit
 def det_sign(A, n):
-    """Sign of det A[:n, :n] (partial pivoting; A is overwritten); 0 when exactly singular."""
+    """Sign of det A[:n, :n]: closed forms for n <= 3, else partial pivoting (A overwritten); 0 if singular."""
+    if n <= 3:
+        if n == 1:
+            d = A[0, 0]
+        elif n == 2:
+            d = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        else:
+            d = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]) - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
+                 + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
+        return 1 if d > 0.0 else (-1 if d < 0.0 else 0)
     sign = 1
     for k in range(n):
         p = k
@@ -290,18 +299,20 @@ def step_length(dx, CS, max_step):
 
 
 @_jit
-def leg_null_vector(Es, rows, cols, b, m, n, r, O0, col, svals, n_sv):
+def leg_null_vector(J, RS, CS, rows, cols, b, m, n, r, O0, col, svals, n_sv):
     """Leg block b of the scaled N of shape 3x2 (rank 2) or 2x1 (rank 1), in closed form.
 
     The null vector is the normalised cross product of the columns (3x2) or the column
-    turned by +90 deg (2x1): exactly the orientation det([N_b | o]) > 0. ``cols`` are
-    columns of Es. Writes it in column ``col`` of O0 and the block's singular values at
+    turned by +90 deg (2x1): exactly the orientation det([N_b | o]) > 0, N scaled on the fly
+    (J RS CS); ``cols`` are columns of J. Writes it in column ``col`` of O0 and the block's singular values at
     svals[n_sv:]; returns False (nothing written) for other shapes or a degenerate block.
     """
     if m == 3 and n == 2 and r == 2:
         r0, r1, r2 = rows[b, 0], rows[b, 1], rows[b, 2]
-        u0, u1, u2 = Es[r0, cols[0]], Es[r1, cols[0]], Es[r2, cols[0]]
-        v0, v1, v2 = Es[r0, cols[1]], Es[r1, cols[1]], Es[r2, cols[1]]
+        c0, c1 = cols[0], cols[1]
+        s0, s1_ = CS[c0], CS[c1]
+        u0, u1, u2 = J[r0, c0] * RS[r0] * s0, J[r1, c0] * RS[r1] * s0, J[r2, c0] * RS[r2] * s0
+        v0, v1, v2 = J[r0, c1] * RS[r0] * s1_, J[r1, c1] * RS[r1] * s1_, J[r2, c1] * RS[r2] * s1_
         w0, w1, w2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
         nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         a = u0 * u0 + u1 * u1 + u2 * u2
@@ -318,7 +329,8 @@ def leg_null_vector(Es, rows, cols, b, m, n, r, O0, col, svals, n_sv):
         return True
     if m == 2 and n == 1 and r == 1:
         r0, r1 = rows[b, 0], rows[b, 1]
-        u0, u1 = Es[r0, cols[0]], Es[r1, cols[0]]
+        c0 = cols[0]
+        u0, u1 = J[r0, c0] * RS[r0] * CS[c0], J[r1, c0] * RS[r1] * CS[c0]
         nu = math.sqrt(u0 * u0 + u1 * u1)
         if nu == 0.0:
             return False
@@ -330,15 +342,15 @@ def leg_null_vector(Es, rows, cols, b, m, n, r, O0, col, svals, n_sv):
 
 
 @_jit
-def jacobi_null_block(Es, rows, cols, piv, b, m, n, r, O0, col, svals, n_sv, W, V, Mo, s, order):
+def jacobi_null_block(J, RS, CS, rows, cols, piv, b, m, n, r, O0, col, svals, n_sv, W, V, Mo, s, order):
     """Null vectors of block b of the scaled N by Jacobi on its transpose, oriented; returns the new n_sv.
 
-    ``cols`` are columns of Es (X indices); the block's null vectors go to columns
+    ``cols`` are columns of J (X indices, scaled on the fly); the block's null vectors go to columns
     col .. col + m - r of O0, oriented so that det([N_b[:, piv] | O_b]) > 0.
     """
     for j in range(n):
         for i in range(m):
-            W[j, i] = Es[rows[b, i], cols[j]]
+            W[j, i] = J[rows[b, i], cols[j]] * RS[rows[b, i]] * CS[cols[j]]
     jacobi(W, n, m, V, True, s)
     order_descending(s, m, order)
     for t in range(min(m, n)):
@@ -350,7 +362,8 @@ def jacobi_null_block(Es, rows, cols, piv, b, m, n, r, O0, col, svals, n_sv, W, 
     if m - r > 0:
         for i in range(m):
             for t in range(r):
-                Mo[i, t] = Es[rows[b, i], cols[piv[b, t]]]
+                c = cols[piv[b, t]]
+                Mo[i, t] = J[rows[b, i], c] * RS[rows[b, i]] * CS[c]
             for t in range(m - r):
                 Mo[i, r + t] = V[i, order[r + t]]
         if det_sign(Mo, m) < 0:
@@ -360,48 +373,85 @@ def jacobi_null_block(Es, rows, cols, piv, b, m, n, r, O0, col, svals, n_sv, W, 
 
 
 @_jit
-def null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, col_block, Wm, vm, im):
+def null_space_of_blocks(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, col_block, Wm, vm,
+                         im):
     """O0: the oriented null vectors of every block of the scaled N; returns the number of singular values in vm[1].
 
     ``col_block[t]`` receives the block of column t of O0; ``im[0]`` and ``im[2]`` are scratch.
+    Closed-form leg blocks first, in a loop of their own (kept small: a call to Jacobi in it
+    was measured to slow it twofold), then the other blocks by Jacobi.
     """
     col = 0
     n_sv = 0
     cols = im[2]
     svals = vm[1]
+    others = 0
     for b in range(NB_NR.shape[0]):
         m, n, r = NB_NR[b], NB_NC[b], NB_RANK[b]
         for t in range(m - r):
             col_block[col + t] = b
         for j in range(n):
             cols[j] = PAS[NB_COLS[b, j]]
-        if n > 0 and leg_null_vector(Es, NB_ROWS, cols, b, m, n, r, O0, col, svals, n_sv):
+        if n > 0 and leg_null_vector(J, RS, CS, NB_ROWS, cols, b, m, n, r, O0, col, svals, n_sv):
             n_sv += min(m, n)
         elif n > 0:
-            n_sv = jacobi_null_block(Es, NB_ROWS, cols, NB_PIV, b, m, n, r, O0, col, svals, n_sv,
-                                     Wm[1], Wm[2], Wm[3], vm[0], im[0])
+            others += 1
         else:
             for t in range(m):
                 O0[NB_ROWS[b, t], col + t] = 1.0
+        col += m - r
+    if others:
+        n_sv = general_null_blocks(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, Wm, vm, im,
+                                   n_sv)
+    return n_sv
+
+
+@_jit
+def general_null_blocks(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, Wm, vm, im, n_sv):
+    """The blocks of N that are not closed-form legs (or are degenerate ones), by Jacobi; returns the new n_sv."""
+    col = 0
+    cols = im[2]
+    svals = vm[1]
+    W, V, Mo, s, order = Wm[1], Wm[2], Wm[3], vm[0], im[0]
+    for b in range(NB_NR.shape[0]):
+        m, n, r = NB_NR[b], NB_NC[b], NB_RANK[b]
+        if n > 0 and not leg_written(O0, NB_ROWS, b, m, col, m - r):
+            for j in range(n):
+                cols[j] = PAS[NB_COLS[b, j]]
+            n_sv = jacobi_null_block(J, RS, CS, NB_ROWS, cols, NB_PIV, b, m, n, r, O0, col, svals, n_sv, W, V, Mo,
+                                     s, order)
         col += m - r
     return n_sv
 
 
 @_jit
-def oriented_null_space(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, RANK_N, n_eq, FLIP, Wm, vm, im):
+def leg_written(O0, rows, b, m, col, k):
+    """True when a column of block b's null vectors (columns col .. col + k of O0) is already written."""
+    for t in range(k):
+        for i in range(m):
+            if O0[rows[b, i], col + t] != 0.0:
+                return True
+    return False
+
+
+@_jit
+def oriented_null_space(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, RANK_N, n_eq, FLIP, Wm, vm,
+                        im):
     """O0 = Wm[0][:, :k0]: the oriented left null space of the scaled N, k0 = n_eq - rank N; returns sigma_N.
 
-    ``Es`` is the scaled E_k (n_rows, n_x); rows of F outside every block of N (the
+    ``J`` is E_k (n_rows, n_x), scaled on the fly by RS and CS (D_r E_k D_c, only the
+    entries used are); rows of F outside every block of N (the
     geometry's trivial rows) get zeros in O0; ``im[1][t]`` receives the block of column t.
     Scratch: ``Wm`` (>= 4, MM, MM), ``vm`` (>= 2, MV2) and ``im`` (>= 3, MV2).
     """
-    n_rows = Es.shape[0]
+    n_rows = J.shape[0]
     k0 = n_eq - RANK_N
     O0 = Wm[0]
     for i in range(n_rows):
         for t in range(max(k0, 1)):
             O0[i, t] = 0.0
-    n_sv = null_space_of_blocks(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, im[1], Wm, vm, im)
+    n_sv = null_space_of_blocks(J, RS, CS, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV, O0, im[1], Wm, vm,
+                                im)
     if FLIP < 0 and k0 > 0:
         # one global sign so that det([N_piv | O]) > 0 in X's own row and column order
         for i in range(n_rows):
@@ -410,13 +460,13 @@ def oriented_null_space(Es, PAS, NB_ROWS, NB_NR, NB_COLS, NB_NC, NB_RANK, NB_PIV
 
 
 @_jit
-def remove_redundant(Es, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, order):
+def remove_redundant(J, RS, CS, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, order):
     """O[:, :k] <- the k directions of O0 along which O0^T [M K] is largest, oriented against O_REF.
 
     The other k0 - k directions combine redundant equations: they annihilate M and K too.
     C, V2, D, s, order are scratch.
     """
-    n_rows = Es.shape[0]
+    n_rows = J.shape[0]
     n_a = ACT.shape[0]
     p = n_a + OPS.shape[0]
     for t in range(k0):
@@ -424,8 +474,8 @@ def remove_redundant(Es, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, order):
             c = ACT[j] if j < n_a else OPS[j - n_a]
             a = 0.0
             for i in range(n_rows):
-                a += O0[i, t] * Es[i, c]
-            C[j, t] = a
+                a += O0[i, t] * J[i, c] * RS[i]
+            C[j, t] = a * CS[c]
     jacobi(C, p, k0, V2, True, s)
     order_descending(s, k0, order)
     for i in range(n_rows):
@@ -447,18 +497,19 @@ def remove_redundant(Es, ACT, OPS, O0, k0, k, O_REF, O, C, V2, D, s, order):
 
 
 @_jit
-def products(Es, ACT, OPS, O, k, A, B, NB_ROWS, NB_NR, col_block, dense):
+def products(J, RS, CS, ACT, OPS, O, k, A, B, NB_ROWS, NB_NR, col_block, dense):
     """A = O^T K and B = O^T M (scaled); unless ``dense``, column t of O lives on its N block's rows only."""
     n_a = ACT.shape[0]
     for t in range(k):
         b = col_block[t]
-        n = Es.shape[0] if dense else NB_NR[b]
+        n = J.shape[0] if dense else NB_NR[b]
         for j in range(n_a + OPS.shape[0]):
             c = ACT[j] if j < n_a else OPS[j - n_a]
             a = 0.0
             for u in range(n):
                 i = u if dense else NB_ROWS[b, u]
-                a += O[i, t] * Es[i, c]
+                a += O[i, t] * J[i, c] * RS[i]
+            a *= CS[c]
             if j < n_a:
                 B[t, j] = a
             else:

@@ -31,7 +31,10 @@ from __future__ import annotations
 import numpy as np
 from llvmlite import ir
 from numba import carray, njit, prange, types
+from numba.core import cgutils
+from numba.core.imputils import impl_ret_borrowed
 from numba.extending import intrinsic
+from numba.np.arrayobj import populate_array
 
 from . import layout as L
 from . import numerics as rt
@@ -94,6 +97,32 @@ def call_step(typingctx, address, gf, gi, wf, wi, a, b, c, k):
     return sig, codegen
 
 
+@intrinsic
+def view(typingctx, array, offset, shape):
+    """The C-contiguous array of ``shape`` (a tuple) starting at entry ``offset`` of the 1-D ``array``.
+
+    ``reshape`` would do, but numba calls a generic C helper for every reshape, and the steps
+    make dozens of views per solve: this one only fills the array's fields.
+    """
+    ndim = len(shape)
+    result = types.Array(array.dtype, ndim, "C")
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(signature.args[0])(context, builder, args[0])
+        dst = context.make_array(result)(context, builder)
+        dims = cgutils.unpack_tuple(builder, args[2], ndim)
+        itemsize = context.get_constant(types.intp, context.get_abi_sizeof(context.get_data_type(array.dtype)))
+        strides, acc = [], itemsize
+        for d in reversed(dims):
+            strides.insert(0, acc)
+            acc = builder.mul(acc, d)
+        populate_array(dst, data=builder.gep(src.data, [args[1]]), shape=dims, strides=strides,
+                       itemsize=itemsize, meminfo=src.meminfo)
+        return impl_ret_borrowed(context, builder, result, dst._getvalue())
+
+    return result(array, offset, shape), codegen
+
+
 # -- views of the data arrays --------------------------------------------------------------
 @_glue
 def ints(gi, slot):
@@ -105,8 +134,7 @@ def ints(gi, slot):
 @_glue
 def ints2(gi, slot):
     """The int array described at ``slot`` of gi (2-D)."""
-    o = gi[slot]
-    return gi[o:o + gi[slot + 1] * gi[slot + 2]].reshape((gi[slot + 1], gi[slot + 2]))
+    return view(gi, gi[slot], (gi[slot + 1], gi[slot + 2]))
 
 
 @_glue
@@ -119,15 +147,13 @@ def floats(gf, gi, slot):
 @_glue
 def floats2(gf, gi, slot):
     """The float array described at ``slot`` of gi (2-D view of gf)."""
-    o = gi[slot]
-    return gf[o:o + gi[slot + 1] * gi[slot + 2]].reshape((gi[slot + 1], gi[slot + 2]))
+    return view(gf, gi[slot], (gi[slot + 1], gi[slot + 2]))
 
 
 @_glue
 def scratch(w, gi, slot):
     """The scratch array described at ``slot`` of gi (3-D view of the workspace w)."""
-    o, d0, d1, d2 = gi[slot], gi[slot + 1], gi[slot + 2], gi[slot + 3]
-    return w[o:o + d0 * d1 * d2].reshape((d0, d1, d2))
+    return view(w, gi[slot], (gi[slot + 1], gi[slot + 2], gi[slot + 3]))
 
 
 @_glue
@@ -213,14 +239,10 @@ def elimination_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, cur):
     """
     gf, gi, wf, wi = arrays(gf_p, gi_p, wf_p, wi_p)
     J = scratch(wf, gi, L.W_J)[cur]
-    Es = scratch(wf, gi, L.W_ES)[0]
     RS, CS = floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS)
-    for i in range(J.shape[0]):
-        for j in range(J.shape[1]):
-            Es[i, j] = J[i, j] * RS[i] * CS[j]
     Wm, vm, im = scratch(wf, gi, L.W_WM), scratch(wf, gi, L.W_VM)[0], scratch(wi, gi, L.W_IM)[0]
     sn = rt.oriented_null_space(
-        Es, ints(gi, L.A_PAS), ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR), ints2(gi, L.A_NB_COLS),
+        J, RS, CS, ints(gi, L.A_PAS), ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR), ints2(gi, L.A_NB_COLS),
         ints(gi, L.A_NB_NC), ints(gi, L.A_NB_RANK), ints2(gi, L.A_NB_PIV), gi[L.G_RANK_N], gi[L.G_NEQ],
         gi[L.G_FLIP], Wm, vm, im)
     k0 = gi[L.G_NEQ] - gi[L.G_RANK_N]
@@ -228,22 +250,28 @@ def elimination_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, cur):
     O = scratch(wf, gi, L.W_O)[0]
     dense = gi[L.G_NRED] > 0 and k0 > 0
     if dense:
-        call_step(gi[L.G_REDUNDANT], gf, gi, wf, wi, gf, gf, gf, k0)
+        call_step(gi[L.G_REDUNDANT], gf, gi, wf, wi, gf, gf, gf, k0 * 2 + cur)
     else:
-        for i in range(Es.shape[0]):
+        O0 = Wm[0]  # one view: a view made inside the loop would be made (and counted) every time
+        for i in range(J.shape[0]):
             for t in range(k):
-                O[i, t] = Wm[0][i, t]
-    rt.products(Es, ints(gi, L.A_ACT), ints(gi, L.A_OPS), O, k, scratch(wf, gi, L.W_A)[0], scratch(wf, gi, L.W_B)[0],
-                ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR), im[1], dense)
+                O[i, t] = O0[i, t]
+    rt.products(J, RS, CS, ints(gi, L.A_ACT), ints(gi, L.A_OPS), O, k, scratch(wf, gi, L.W_A)[0],
+                scratch(wf, gi, L.W_B)[0], ints2(gi, L.A_NB_ROWS), ints(gi, L.A_NB_NR), im[1], dense)
     scratch(wf, gi, L.W_SCALARS)[0, 0][L.S_SIGMA_N] = sn
     return 0
 
 
-def redundant_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, k0):
-    """O <- the directions of O0 (the k0 columns of WM[0]) that carry M and K, oriented against O_REF."""
+def redundant_step(gf_p, gi_p, wf_p, wi_p, unused_a, unused_b, unused_c, k0_cur):
+    """O <- the directions of O0 (the k0 columns of WM[0]) that carry M and K, oriented against O_REF.
+
+    ``k0_cur`` = 2 k0 + the J buffer holding E_k.
+    """
     gf, gi, wf, wi = arrays(gf_p, gi_p, wf_p, wi_p)
+    k0, cur = k0_cur // 2, k0_cur % 2
     Wm, vm, im = scratch(wf, gi, L.W_WM), scratch(wf, gi, L.W_VM)[0], scratch(wi, gi, L.W_IM)[0]
-    rt.remove_redundant(scratch(wf, gi, L.W_ES)[0], ints(gi, L.A_ACT), ints(gi, L.A_OPS), Wm[0], k0,
+    rt.remove_redundant(scratch(wf, gi, L.W_J)[cur], floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS),
+                        ints(gi, L.A_ACT), ints(gi, L.A_OPS), Wm[0], k0,
                         k0 - gi[L.G_NRED], floats2(gf, gi, L.F_O_REF), scratch(wf, gi, L.W_O)[0], Wm[4], Wm[5],
                         Wm[1], vm[0], im[0])
     return 0
@@ -343,8 +371,11 @@ REDUNDANT_STEP = "redundant_step"
 # -- entry points --------------------------------------------------------------------------
 @_glue
 def workspace(gi):
-    """The float and int workspaces of one solve (J zeroed: fj writes only its non-zero entries)."""
-    return np.zeros(gi[L.G_LEN_WF]), np.empty(gi[L.G_LEN_WI], dtype=np.int64)
+    """The float and int workspaces of one solve (the J buffers zeroed: fj writes only its non-zero entries)."""
+    wf = np.empty(gi[L.G_LEN_WF])
+    o = gi[L.W_J]
+    wf[o:o + gi[L.W_J + 1] * gi[L.W_J + 2] * gi[L.W_J + 3]] = 0.0
+    return wf, np.empty(gi[L.G_LEN_WI], dtype=np.int64)
 
 
 @_glue
@@ -407,10 +438,14 @@ def evaluate_batch(X, F, E, gf, gi):
 def eliminate(x, Es, O, A, B, gf, gi):
     """Scaled E_k, oriented O, A, B (eq. 12-13) at x into Es (n_rows, n_x), O (n_rows, k), A, B; returns sigma_N."""
     wf, wi = workspace(gi)
-    fj_at(x, scratch(wf, gi, L.W_F)[0, 0], scratch(wf, gi, L.W_J)[0], gf, gi)
+    J = scratch(wf, gi, L.W_J)[0]
+    fj_at(x, scratch(wf, gi, L.W_F)[0, 0], J, gf, gi)
     call_step(gi[L.G_ELIMINATE], gf, gi, wf, wi, gf, gf, gf, 0)
-    for src, dst in ((scratch(wf, gi, L.W_ES)[0], Es), (scratch(wf, gi, L.W_O)[0], O),
-                     (scratch(wf, gi, L.W_A)[0], A), (scratch(wf, gi, L.W_B)[0], B)):
+    RS, CS = floats(gf, gi, L.F_RS), floats(gf, gi, L.F_CS)
+    for i in range(Es.shape[0]):
+        for j in range(Es.shape[1]):
+            Es[i, j] = J[i, j] * RS[i] * CS[j]
+    for src, dst in ((scratch(wf, gi, L.W_O)[0], O), (scratch(wf, gi, L.W_A)[0], A), (scratch(wf, gi, L.W_B)[0], B)):
         for i in range(dst.shape[0]):
             for j in range(dst.shape[1]):
                 dst[i, j] = src[i, j]
