@@ -128,6 +128,9 @@ class Chain:
     """The arrays that encode a mechanism for :func:`link_poses`, and convenient calls."""
 
     def __init__(self, model) -> None:
+        from .runtime import prefetch_steps  # a chain walk means compiled kinematics: start them early
+
+        prefetch_steps()
         compiled_entry(link_poses, LINK_POSES_SIGNATURE)
         compiled_entry(attached_poses, ATTACHED_POSES_SIGNATURE)
         mech = model.mechanism

@@ -98,6 +98,22 @@ def compile_steps(names) -> None:
                                               f"the shared kinematics routine {name}", **routines.STEP_OPTIONS)
 
 
+_workers: dict[str, subprocess.Popen] = {}
+
+
+def prefetch_steps(redundant: bool = False) -> None:
+    """Start compiling, in worker processes, the BACKGROUND_STEPS not cached (without waiting).
+
+    Called as early as compiled code is known to be needed (a chain walk, kernels), so that
+    the workers compile while this process compiles the rest; :func:`step_addresses` waits.
+    """
+    names = [*routines.STEPS, *([routines.REDUNDANT_STEP] if redundant else [])]
+    with _functions_lock:
+        missing = [n for n in names if n not in _steps and n not in _workers]
+        if missing:
+            _workers.update(_start_workers(missing))
+
+
 def _start_workers(names: list[str]) -> dict[str, subprocess.Popen]:
     """Worker processes compiling the BACKGROUND_STEPS among ``names`` that are not cached."""
     if _compile_processes() < 2:
@@ -121,16 +137,18 @@ def _start_workers(names: list[str]) -> dict[str, subprocess.Popen]:
 def step_addresses(redundant: bool = False) -> dict[str, int]:
     """Addresses of the shared compiled steps, compiled once per machine (checked), loaded once per process.
 
-    On a fresh machine the BACKGROUND_STEPS compile in a worker process meanwhile; if it
-    fails, they compile here.
+    On a fresh machine the BACKGROUND_STEPS compile in a worker process meanwhile
+    (:func:`prefetch_steps`); if it fails, they compile here.
     """
     names = [*routines.STEPS, *([routines.REDUNDANT_STEP] if redundant else [])]
+    prefetch_steps(redundant)
     with _functions_lock:
         missing = [n for n in names if n not in _steps]
-        workers = _start_workers(missing) if missing else {}
-        compile_steps([n for n in missing if n not in workers])
-        for worker in workers.values():
-            worker.wait()
+        compile_steps([n for n in missing if n not in _workers])
+        for name in missing:
+            worker = _workers.pop(name, None)
+            if worker is not None:
+                worker.wait()
         compile_steps(missing)
         return {name: _steps[name].address for name in names} | \
             ({} if redundant else {routines.REDUNDANT_STEP: 0})
