@@ -536,7 +536,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.cold:
         cold = sorted(VARIANTS) if args.cold_robots == "all" else args.cold_robots.split(",")
         for name in cold:
-            rows += bench_cold(name, args.cold_runs, os.environ.get("PARAKIN_COMPILE_PROCESSES", "2"))
+            rows += bench_cold(name, args.cold_runs, os.environ.get("PARAKIN_COMPILE_PROCESSES", "1"))
     if args.main_job:
         rows += bench_main_job(args.cold_runs)
     import numba

@@ -27,8 +27,8 @@ print("result", status, repr(float(x.sum())), "fj-hits", fj.cache_hits, "solve-m
 """Load a robot file in a fresh process (INFO messages on stderr), solve at the reference, report."""
 
 
-def _run(robot: Path, cache: Path, numba_cache: Path | None = None) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PARAKIN_CACHE": str(cache)}
+def _run(robot: Path, cache: Path, numba_cache: Path | None = None, processes: int = 1) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PARAKIN_CACHE": str(cache), "PARAKIN_COMPILE_PROCESSES": str(processes)}
     env.pop("NUMBA_CACHE_DIR", None)
     if numba_cache is not None:
         env["NUMBA_CACHE_DIR"] = str(numba_cache)
@@ -105,10 +105,15 @@ def test_a_corrupted_topology_cache_file_is_discarded_and_rebuilt(tmp_path: Path
 @pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".nbi", ".nbc"])
 def test_a_corrupted_cache_file_of_the_shared_routines_is_discarded_and_compiled_again(tmp_path: Path, suffix: str):
-    """A damaged numba file of a shared compiled step (own NUMBA_CACHE_DIR) is deleted and compiled again, said once."""
+    """A damaged numba file of a shared compiled step (own NUMBA_CACHE_DIR) is deleted and compiled again, said once.
+
+    The first run compiles everything, the elimination step in a second process.
+    """
     robot = _tripod(tmp_path, "a.toml", 50.0)
     cache, numba_cache = tmp_path / "cache", tmp_path / "numba"
-    good = _result(_run(robot, cache, numba_cache))
+    first = _run(robot, cache, numba_cache, processes=2)
+    assert "compiling the shared kinematics routine elimination_step in a second process" in first.stderr
+    good = _result(first)
     for how in ("garbage", "truncated", "empty"):
         (path,) = [p for p in numba_cache.rglob(f"routines.checks_step-*{suffix}")]
         _damage(path, how)

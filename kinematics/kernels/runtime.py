@@ -72,15 +72,16 @@ def entry(name: str):
 _steps: dict[str, object] = {}
 
 BACKGROUND_STEPS = ("elimination_step",)
-"""Steps compiled in a worker process, while this one compiles the others, when none is cached
-(a fresh machine): numba compiles on one core, and the steps are independent."""
+"""Steps compiled in a worker process, while this one compiles the others, when the shared
+steps are not cached and ``$PARAKIN_COMPILE_PROCESSES`` is 2 or more: numba compiles on one
+core and the steps are independent. It pays only when a core is free (on the shared 2-core
+machine this was measured on, it did not: the default is one process)."""
 
 
 def _compile_processes() -> int:
-    """Processes that may compile at once: ``$PARAKIN_COMPILE_PROCESSES``, default min(2, CPUs)."""
-    value = os.environ.get("PARAKIN_COMPILE_PROCESSES", "")
+    """Processes that may compile at once: ``$PARAKIN_COMPILE_PROCESSES`` (default 1)."""
     try:
-        return max(1, int(value)) if value else min(2, os.cpu_count() or 1)
+        return max(1, int(os.environ.get("PARAKIN_COMPILE_PROCESSES", "1")))
     except ValueError:
         return 1
 
