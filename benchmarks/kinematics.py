@@ -74,7 +74,7 @@ class LambdifyNumpy:
     """F and E_k by plain sympy.lambdify; Newton and measures by numpy (single and vectorised)."""
 
     def __init__(self, robot: Robot) -> None:
-        m = robot.model
+        m = robot.model.view  # the symbolic model, lambdified (not parakin's numeric twin)
         self.robot, self.model = robot, m
         self.st = robot.kernels.binding.structure
         assert self.st.n_rows == self.st.n_eq, "the numpy twin here assumes no row vanishes"
