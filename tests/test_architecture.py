@@ -34,7 +34,7 @@ ROOMS: dict[str, tuple[tuple[str, ...], ...]] = {
         ("robot",),
     ),
     "planner": (
-        ("exceptions",),
+        ("exceptions", "files"),  # the foundation: error types, atomic output files
         ("scene",),
         ("geometry",),
         ("validity",),
@@ -43,7 +43,7 @@ ROOMS: dict[str, tuple[tuple[str, ...], ...]] = {
         ("playback",),
         ("studies",),
         ("export",),
-        ("commands",),
+        ("commands", "__main__"),  # __main__: ``python -m planner`` runs the command line
     ),
 }
 """Per package, its rooms in data-flow order; a room is the top-level modules or subpackages it holds.
@@ -62,6 +62,7 @@ LIBRARY_HOMES = {
     "trimesh": ("planner.geometry.shapes",),
     "meshcat": ("planner.playback.meshcat_commands",),
     "matplotlib": ("planner.playback.plots",),
+    "mujoco": ("planner.export.mujoco_check",),
 }
 """Third-party libraries and the only modules that may import them."""
 
@@ -382,7 +383,7 @@ def test_kinematics_never_imports_planner(modules):
 
 
 def test_libraries_stay_behind_their_module(modules):
-    """OMPL, FCL, trimesh, meshcat and matplotlib are each imported by their own module(s) only."""
+    """OMPL, FCL, trimesh, meshcat, matplotlib and MuJoCo are each imported by their own module(s) only."""
     assert find_stray_libraries(modules) == []
 
 
