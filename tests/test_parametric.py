@@ -87,7 +87,7 @@ def test_unknown_parameter_is_an_error_listing_the_known_ones():
         Robot.load("3sps-paper", parameters={"sid": 52.0})
     with pytest.raises(RobotDefinitionError, match=r"unknown parameter 'sidee'"):
         Robot.load("3sps-paper").with_parameters(sidee=52.0)
-    with pytest.raises(RobotDefinitionError, match=r"parameter 'side' must be a finite number, got nan"):
+    with pytest.raises(RobotDefinitionError, match=r"parameters.side: expected a finite number, got nan"):
         Robot.load("3sps-paper", parameters={"side": math.nan})
 
 
