@@ -163,6 +163,13 @@ def test_unknown_library_name_lists_the_library():
 
     with pytest.raises(UnknownRobotError, match=r"unknown library robot 'tripodd'; available: .*3sps-paper"):
         Robot.load("tripodd")
+    with pytest.raises(UnknownRobotError, match=r"unknown library robot '6upz'; did you mean '6ups'"):
+        Robot.load("6upz")
+
+
+def test_library_names_are_matched_without_case():
+    """``Robot.load`` finds a library robot however its name is cased, as the command line does."""
+    assert Robot.load("6UPS").mechanism.name == Robot.load("6ups").mechanism.name
 
 
 def test_builder_errors_name_the_call():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -18,13 +19,18 @@ def library_names() -> list[str]:
 
 
 def library_path(name: str) -> Path:
-    """Path of the robot file of library robot ``name``."""
-    path = Path(str(resources.files("kinematics.robots").joinpath(f"{name}.toml")))
-    if not path.is_file():
-        raise UnknownRobotError(
-            f"unknown library robot {name!r}; available: {', '.join(library_names())}"
-        )
-    return path
+    """Path of the robot file of library robot ``name``, matched without case.
+
+    Raises:
+        UnknownRobotError: for a name of no library robot, with the closest names.
+    """
+    names = library_names()
+    same = [n for n in names if n.lower() == name.lower()]
+    if not same:
+        close = difflib.get_close_matches(name.lower(), names, n=3, cutoff=0.5)
+        hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+        raise UnknownRobotError(f"unknown library robot {name!r}; {hint}available: {', '.join(names)}")
+    return Path(str(resources.files("kinematics.robots").joinpath(f"{same[0]}.toml")))
 
 
 def resolve_robot(name_or_path: str | Path) -> Path:

@@ -6,7 +6,6 @@ error names the file, the key path, the offending value and what is accepted.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import math
 import tomllib
@@ -21,10 +20,11 @@ from kinematics import (
     JointKind,
     KinematicsError,
     Robot,
+    UnknownRobotError,
     euler_xyz_to_matrix,
     homogeneous,
     is_finite,
-    library_names,
+    library_path,
     out_of_bounds,
     resolve_robot,
     structure_problem,
@@ -95,15 +95,11 @@ def resolve_model(text: str) -> str:
     """
     if text.endswith(".toml") or Path(text).exists():
         return text
-    names = library_names()
-    if text in names:
-        return text
-    same = [n for n in names if n.lower() == text.lower()]
-    if same:
-        return same[0]
-    close = difflib.get_close_matches(text.lower(), names, n=3, cutoff=0.5)
-    hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
-    raise SceneError(f"unknown robot {text!r}: {hint}library robots: {', '.join(names)}; or give a robot file (.toml)")
+    try:
+        return library_path(text).stem
+    except UnknownRobotError as e:
+        known = str(e).split("; ", 1)[1].replace("available:", "library robots:")
+        raise SceneError(f"unknown robot {text!r}: {known}; or give a robot file (.toml)") from None
 
 
 def robot_scene(model: str, *, thresholds: dict[str, float] | None = None) -> Scene:
