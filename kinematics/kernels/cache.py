@@ -44,6 +44,7 @@ _log = logging.getLogger(__name__)
 
 MODEL_SOURCES = (
     "kernels/generator.py", "model/parametric.py", "model/symbolic.py", "model/variables.py", "model/table.py",
+    "model/structure.py",
     "rotations.py", "description/topology.py",
 )
 """Modules (relative to the kinematics package) whose source shapes the generated files:

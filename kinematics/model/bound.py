@@ -18,7 +18,8 @@ import functools
 
 import numpy as np
 
-from ..description.topology import ConstraintKind, Mechanism, VariableKind
+from ..description.topology import ConstraintKind, Mechanism
+from .structure import ModelStructure
 from .variables import Row, Variable, make_variables
 
 SAMPLES = 3
@@ -27,7 +28,7 @@ ZERO_RTOL = 1e-13
 """An entry counts as zero at a sample when below ZERO_RTOL times the largest entry (and 1)."""
 
 
-class BoundModel:
+class BoundModel(ModelStructure):
     """The model of ``mechanism``: its topology's model ``table`` evaluated by ``twin`` at its geometry.
 
     Args:
@@ -93,72 +94,6 @@ class BoundModel:
             out += [(c.label, comp) for comp in comps if (j, comp) not in kept]
         return tuple(out)
 
-    # -- structure -----------------------------------------------------------------------
-    def _indices(self, kind: VariableKind) -> tuple[int, ...]:
-        return tuple(v.index for v in self.variables if v.kind is kind)
-
-    @functools.cached_property
-    def active(self) -> tuple[int, ...]:
-        """Indices of q_a in X."""
-        return self._indices(VariableKind.ACTIVE)
-
-    @functools.cached_property
-    def passive(self) -> tuple[int, ...]:
-        """Indices of q_p in X (idle variables excluded)."""
-        return self._indices(VariableKind.PASSIVE)
-
-    @functools.cached_property
-    def operational(self) -> tuple[int, ...]:
-        """Indices of X_op in X."""
-        return self._indices(VariableKind.OPERATIONAL)
-
-    @functools.cached_property
-    def idle(self) -> tuple[int, ...]:
-        """Indices of variables that appear in no equation of this geometry."""
-        return self._indices(VariableKind.IDLE)
-
-    @property
-    def n_variables(self) -> int:
-        """dim X."""
-        return len(self.variables)
-
-    @property
-    def n_equations(self) -> int:
-        """Rows of F."""
-        return len(self.rows)
-
-    @functools.cached_property
-    def _by_name(self) -> dict[str, Variable]:
-        return {v.label: v for v in self.variables} | {v.name: v for v in self.variables}
-
-    def variable(self, label_or_name: str) -> Variable:
-        """Look a variable up by label ("leg1_p.z") or name ("x3")."""
-        return self._by_name[label_or_name]
-
-    @functools.cached_property
-    def _length_rows(self) -> np.ndarray:
-        return np.array([r.is_length for r in self.rows], dtype=bool)
-
-    @functools.cached_property
-    def _length_columns(self) -> np.ndarray:
-        return np.array([v.is_length for v in self.variables], dtype=bool)
-
-    def row_scale(self, length: float) -> np.ndarray:
-        """Diagonal of the row scaling making E_k dimensionless: 1/L on length rows, (n_eq,)."""
-        return np.where(self._length_rows, 1.0 / length, 1.0)
-
-    def column_scale(self, length: float) -> np.ndarray:
-        """Diagonal of the column scaling: L on length variables, 1 on angles, (n_x,)."""
-        return np.where(self._length_columns, length, 1.0)
-
-    def reference_vector(self) -> np.ndarray:
-        """The mechanism's reference configuration as a vector X, (n_x,)."""
-        x = np.zeros(self.n_variables)
-        for label, value in self.mechanism.reference:
-            x[self.variable(label).index] = value
-        return x
-
-    # -- numeric evaluation (the numeric twin; the compiled kernels are kinematics.kernels) --
     def _jacobian_all(self, x: np.ndarray) -> np.ndarray:
         J = np.zeros(self.table.n_rows * self.table.n_x)
         J[self._flat] = self.twin.jacobian_values(np.asarray(x, dtype=float).tolist(), self._p)

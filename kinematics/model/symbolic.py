@@ -18,10 +18,10 @@ from ..description.topology import (
     Mechanism,
     Placement,
     SerialLink,
-    VariableKind,
     snap,
 )
 from ..rotations import sym_homogeneous, sym_rot
+from .structure import ModelStructure
 from .variables import Equation, Row, Variable, variable_kind
 
 __all__ = ["Equation", "Row", "SymbolicModel", "Variable", "is_identically_zero", "joint_motion",
@@ -51,7 +51,7 @@ def joint_motion(kind: JointKind, q: list[sp.Symbol]) -> sp.Matrix:
     return sym_homogeneous(sym_rot("x", q[0]) * sym_rot("y", q[1]) * sym_rot("z", q[2]))
 
 
-class SymbolicModel:
+class SymbolicModel(ModelStructure):
     """The symbolic kinematic model of a :class:`Mechanism`.
 
     Attributes:
@@ -84,30 +84,6 @@ class SymbolicModel:
         self.N = self.Ek[:, list(self.passive)]
         self.K = self.Ek[:, list(self.operational)]
 
-    # -- structure ---------------------------------------------------------------------
-    def _indices(self, kind: VariableKind) -> tuple[int, ...]:
-        return tuple(v.index for v in self.variables if v.kind is kind)
-
-    @functools.cached_property
-    def active(self) -> tuple[int, ...]:
-        """Indices of q_a in X."""
-        return self._indices(VariableKind.ACTIVE)
-
-    @functools.cached_property
-    def passive(self) -> tuple[int, ...]:
-        """Indices of q_p in X (idle variables excluded)."""
-        return self._indices(VariableKind.PASSIVE)
-
-    @functools.cached_property
-    def operational(self) -> tuple[int, ...]:
-        """Indices of X_op in X."""
-        return self._indices(VariableKind.OPERATIONAL)
-
-    @functools.cached_property
-    def idle(self) -> tuple[int, ...]:
-        """Indices of variables that appear in no equation."""
-        return self._indices(VariableKind.IDLE)
-
     @property
     def rows(self) -> tuple[Row, ...]:
         """The rows of F without their expressions."""
@@ -118,38 +94,6 @@ class SymbolicModel:
         """Per row of F, the columns of E_k that are not identically zero."""
         return tuple(tuple(j for j in range(self.n_variables) if self.Ek[i, j] != 0)
                      for i in range(self.n_equations))
-
-    @property
-    def n_variables(self) -> int:
-        """dim X."""
-        return len(self.variables)
-
-    @property
-    def n_equations(self) -> int:
-        """Number of rows of F."""
-        return len(self.equations)
-
-    def variable(self, label_or_name: str) -> Variable:
-        """Look a variable up by label ("leg1_p.z") or name ("x3")."""
-        for v in self.variables:
-            if label_or_name in (v.label, v.name):
-                return v
-        raise KeyError(label_or_name)
-
-    def row_scale(self, length: float) -> np.ndarray:
-        """Diagonal of the row scaling making E_k dimensionless: 1/L on length rows, (n_eq,)."""
-        return np.array([1.0 / length if eq.is_length else 1.0 for eq in self.equations])
-
-    def column_scale(self, length: float) -> np.ndarray:
-        """Diagonal of the column scaling: L on length variables, 1 on angles, (n_x,)."""
-        return np.array([length if v.is_length else 1.0 for v in self.variables])
-
-    def reference_vector(self) -> np.ndarray:
-        """The mechanism's reference configuration as a vector X, (n_x,)."""
-        x = np.zeros(self.n_variables)
-        for label, value in self.mechanism.reference:
-            x[self.variable(label).index] = value
-        return x
 
     # -- numeric evaluation (plain lambdify; the compiled kernels are kinematics.kernels) --
     @functools.cached_property
