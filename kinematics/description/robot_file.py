@@ -32,23 +32,35 @@ _CONSTRAINT_KEYS = {"type", "between", "a", "b", "offset", "rotation", "name"}
 ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 
 
-def load_robot_file(path: str | Path) -> Mechanism:
-    """Read a robot file into a :class:`Mechanism`."""
+def read_robot_text(path: str | Path) -> str:
+    """The text of a robot file, or a :class:`RobotDefinitionError` naming the file."""
     path = Path(path)
     try:
         if path.stat().st_size > MAX_FILE_BYTES["robot"]:
             raise RobotDefinitionError(f"file of {path.stat().st_size} bytes; accepted: at most "
                                        f"{MAX_FILE_BYTES['robot']}", file=str(path))
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise RobotDefinitionError("robot file not found", file=str(path)) from None
     except (OSError, UnicodeDecodeError) as e:
         raise RobotDefinitionError(f"cannot read robot file: {e}", file=str(path)) from None
-    return parse_robot(text, source=str(path))
 
 
-def parse_robot(text: str, *, source: str = "<string>") -> Mechanism:
-    """Parse the TOML text of a robot file (``source`` names it in errors)."""
+def load_robot_file(path: str | Path, parameters: Mapping[str, float] | None = None) -> Mechanism:
+    """Read a robot file into a :class:`Mechanism`, with ``parameters`` overriding its ``[parameters]``."""
+    return parse_robot(read_robot_text(path), source=str(path), parameters=parameters)
+
+
+def parse_robot(text: str, *, source: str = "<string>", parameters: Mapping[str, float] | None = None) -> Mechanism:
+    """Parse the TOML text of a robot file (``source`` names it in errors).
+
+    Args:
+        text: the file's text.
+        source: the file's name, for errors and reports.
+        parameters: values replacing those of the file's ``[parameters]`` table, by name;
+            every expression of the file that uses them follows. An unknown name is an
+            error listing the known ones.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -59,7 +71,7 @@ def parse_robot(text: str, *, source: str = "<string>") -> Mechanism:
     if problem is not None:
         raise RobotDefinitionError(problem[1], file=source, key=problem[0])
     try:
-        return _Reader(data, source).mechanism()
+        return _Reader(data, source, dict(parameters or {})).mechanism()
     except RobotDefinitionError as e:
         if e.file is None:
             raise RobotDefinitionError(e.detail, file=source, key=e.key) from None
@@ -69,9 +81,10 @@ def parse_robot(text: str, *, source: str = "<string>") -> Mechanism:
 class _Reader:
     """Walks the parsed TOML, converting units and expressions."""
 
-    def __init__(self, data: dict[str, Any], source: str) -> None:
+    def __init__(self, data: dict[str, Any], source: str, overrides: dict[str, float]) -> None:
         self.data = data
         self.source = source
+        self.overrides = overrides
         self.params: dict[str, float] = {}
         self.angle = 1.0
 
@@ -113,6 +126,11 @@ class _Reader:
             raise self.fail(key, f"expected 3 numbers [x, y, z], got {got}: {value!r:.200}")
         return [self.number(v, f"{key}[{i}]", scale, kind) for i, v in enumerate(value)]
 
+    def optional_vector(self, table: Mapping[str, Any], k: str, key: str, scale: float = 1.0,
+                        kind: str = "length") -> list[float] | None:
+        """The vector ``table[k]``, or None when the file does not give it (the topology then holds it)."""
+        return None if k not in table else self.vector(table[k], f"{key}.{k}", scale, kind)
+
     def bounds(self, value: Any, key: str, scale: float, kinds: list[str]) -> list[float | None]:
         if not isinstance(value, list) or len(value) > len(kinds):
             raise self.fail(key, f"expected a list of {len(kinds)} bound(s), got {value!r:.200}")
@@ -136,12 +154,7 @@ class _Reader:
         if unit not in ANGLE_UNITS:
             raise self.fail("angle_unit", f"unknown angle unit {unit!r}; accepted: deg, rad")
         self.angle = ANGLE_UNITS[unit]
-        params = d.get("parameters", {})
-        if not isinstance(params, dict):
-            raise self.fail("parameters", f"expected a table of name = value, got {params!r}")
-        self.count(params, "parameters")
-        for name, value in params.items():
-            self.params[name] = self.number(value, f"parameters.{name}", kind="parameter")
+        self.parameters(d.get("parameters", {}))
         char = d.get("characteristic_length")
         builder = MechanismBuilder(
             self.string(d, "name", ""),
@@ -175,6 +188,28 @@ class _Reader:
                                         "length" if length else "angle")
         builder.reference(values)
         return builder.build()
+
+    def parameters(self, params: Any) -> None:
+        """The named parameters, in order (an expression may use the earlier ones), overrides applied."""
+        if not isinstance(params, dict):
+            raise self.fail("parameters", f"expected a table of name = value, got {params!r}")
+        self.count(params, "parameters")
+        unknown = sorted(set(self.overrides) - set(params))
+        if unknown:
+            known = ", ".join(params) or "none"
+            raise RobotDefinitionError(
+                f"unknown parameter {unknown[0]!r} of robot {self.data.get('name', '?')!r}; known "
+                f"parameters: {known}", file=self.source, key="parameters")
+        for name, value in params.items():
+            if name in self.overrides:
+                given = self.overrides[name]
+                if isinstance(given, bool) or not isinstance(given, int | float):
+                    raise RobotDefinitionError(
+                        f"parameter {name!r} must be a finite number, got {given!r:.40}", file=self.source,
+                        key=f"parameters.{name}")
+                self.params[name] = self.number(given, f"parameters.{name}", kind="parameter")
+            else:
+                self.params[name] = self.number(value, f"parameters.{name}", kind="parameter")
 
     def link(self, builder: MechanismBuilder, t: Any, key: str) -> None:
         if not isinstance(t, dict):
@@ -222,8 +257,8 @@ class _Reader:
             name,
             father=self.string(t, "father", key),
             joint=joint,
-            offset=self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
-            rotation=self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle, "angle"),
+            offset=self.optional_vector(t, "offset", key),
+            rotation=self.optional_vector(t, "rotation", key, self.angle, "angle"),
             active=active,
             lower=lower,
             upper=upper,
@@ -256,14 +291,13 @@ class _Reader:
             raise self.fail(f"{key}.between", f"expected two link names [first, second], got {between!r}")
         name = self.string(t, "name", key, "")
         if kind == "point":
-            builder.point(*between, self.vector(t.get("a", [0, 0, 0]), f"{key}.a"),
-                          self.vector(t.get("b", [0, 0, 0]), f"{key}.b"), name=name)
+            builder.point(*between, self.optional_vector(t, "a", key), self.optional_vector(t, "b", key),
+                          name=name)
         elif kind == "parallel":
-            builder.parallel(*between, self.vector(t.get("a", [0, 0, 1]), f"{key}.a"),
-                             self.vector(t.get("b", [0, 0, 1]), f"{key}.b"), name=name)
-        elif kind == "link":
-            builder.coincide(*between, self.vector(t.get("offset", [0, 0, 0]), f"{key}.offset"),
-                             self.vector(t.get("rotation", [0, 0, 0]), f"{key}.rotation", self.angle, "angle"),
+            builder.parallel(*between, self.optional_vector(t, "a", key), self.optional_vector(t, "b", key),
                              name=name)
+        elif kind == "link":
+            builder.coincide(*between, self.optional_vector(t, "offset", key),
+                             self.optional_vector(t, "rotation", key, self.angle, "angle"), name=name)
         else:
             raise self.fail(f"{key}.type", f"unknown constraint type {kind!r}; accepted: point, parallel, link")

@@ -8,69 +8,30 @@ columns (eq. 11). Variables appearing in no equation are *idle* and kept out of 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
 
 from ..description.topology import (
-    LENGTH_COMPONENTS,
     ConstraintKind,
     JointKind,
     Mechanism,
-    MobileLink,
     Placement,
     SerialLink,
-    VariableKind,
+    snap,
 )
 from ..rotations import sym_homogeneous, sym_rot
+from .structure import ModelStructure
+from .variables import Equation, Row, Variable, variable_kind
 
-
-@dataclass(frozen=True)
-class Variable:
-    """One entry of X."""
-
-    index: int
-    """Position in X."""
-    name: str
-    """Paper-style symbol name: x0, x1, ..."""
-    label: str
-    """"link.component", e.g. "leg1_s.rx"."""
-    link: str
-    """Link the variable belongs to."""
-    component: str
-    """rx, ry, rz (angles [rad]) or x, y, z (lengths)."""
-    kind: VariableKind
-    """Active, passive, operational or idle."""
-
-    @property
-    def is_length(self) -> bool:
-        """True for translations (length unit), False for angles (rad)."""
-        return self.component in LENGTH_COMPONENTS
-
-
-@dataclass(frozen=True)
-class Equation:
-    """One row of F."""
-
-    index: int
-    """Position in F."""
-    expr: sp.Expr
-    """Left-hand side of ``expr = 0``."""
-    constraint: str
-    """Label of the constraint that produced it."""
-    component: str
-    """Which component of the constraint (x, y, z; rx, ry, rz for orientations)."""
-    is_length: bool
-    """True when the equation is a distance (length unit), False when dimensionless."""
+__all__ = ["Equation", "Row", "SymbolicModel", "Variable", "is_identically_zero", "joint_motion",
+           "placement_matrix"]
 
 
 def _num(v: float) -> sp.Expr:
     """A placement number as sympy: integers stay exact, round-off near integers removed."""
-    r = round(v)
-    if abs(v - r) < 1e-12:
-        return sp.Integer(r)
-    return sp.Float(v)
+    v = snap(float(v))
+    return sp.Integer(int(v)) if v == int(v) else sp.Float(v)
 
 
 def placement_matrix(p: Placement) -> sp.Matrix:
@@ -79,7 +40,8 @@ def placement_matrix(p: Placement) -> sp.Matrix:
     return sp.Matrix(4, 4, [_num(float(v)) for v in M.ravel()])
 
 
-def _joint_motion(kind: JointKind, q: list[sp.Symbol]) -> sp.Matrix:
+def joint_motion(kind: JointKind, q: list[sp.Symbol]) -> sp.Matrix:
+    """The 4x4 motion of a joint of ``kind`` with variables ``q`` (R: Rz, P: Tz, U: Rx Ry, S: Rx Ry Rz)."""
     if kind is JointKind.R:
         return sym_homogeneous(sym_rot("z", q[0]))
     if kind is JointKind.P:
@@ -89,7 +51,7 @@ def _joint_motion(kind: JointKind, q: list[sp.Symbol]) -> sp.Matrix:
     return sym_homogeneous(sym_rot("x", q[0]) * sym_rot("y", q[1]) * sym_rot("z", q[2]))
 
 
-class SymbolicModel:
+class SymbolicModel(ModelStructure):
     """The symbolic kinematic model of a :class:`Mechanism`.
 
     Attributes:
@@ -122,61 +84,16 @@ class SymbolicModel:
         self.N = self.Ek[:, list(self.passive)]
         self.K = self.Ek[:, list(self.operational)]
 
-    # -- structure ---------------------------------------------------------------------
-    def _indices(self, kind: VariableKind) -> tuple[int, ...]:
-        return tuple(v.index for v in self.variables if v.kind is kind)
-
-    @functools.cached_property
-    def active(self) -> tuple[int, ...]:
-        """Indices of q_a in X."""
-        return self._indices(VariableKind.ACTIVE)
-
-    @functools.cached_property
-    def passive(self) -> tuple[int, ...]:
-        """Indices of q_p in X (idle variables excluded)."""
-        return self._indices(VariableKind.PASSIVE)
-
-    @functools.cached_property
-    def operational(self) -> tuple[int, ...]:
-        """Indices of X_op in X."""
-        return self._indices(VariableKind.OPERATIONAL)
-
-    @functools.cached_property
-    def idle(self) -> tuple[int, ...]:
-        """Indices of variables that appear in no equation."""
-        return self._indices(VariableKind.IDLE)
-
     @property
-    def n_variables(self) -> int:
-        """dim X."""
-        return len(self.variables)
+    def rows(self) -> tuple[Row, ...]:
+        """The rows of F without their expressions."""
+        return tuple(eq.row for eq in self.equations)
 
-    @property
-    def n_equations(self) -> int:
-        """Number of rows of F."""
-        return len(self.equations)
-
-    def variable(self, label_or_name: str) -> Variable:
-        """Look a variable up by label ("leg1_p.z") or name ("x3")."""
-        for v in self.variables:
-            if label_or_name in (v.label, v.name):
-                return v
-        raise KeyError(label_or_name)
-
-    def row_scale(self, length: float) -> np.ndarray:
-        """Diagonal of the row scaling making E_k dimensionless: 1/L on length rows, (n_eq,)."""
-        return np.array([1.0 / length if eq.is_length else 1.0 for eq in self.equations])
-
-    def column_scale(self, length: float) -> np.ndarray:
-        """Diagonal of the column scaling: L on length variables, 1 on angles, (n_x,)."""
-        return np.array([length if v.is_length else 1.0 for v in self.variables])
-
-    def reference_vector(self) -> np.ndarray:
-        """The mechanism's reference configuration as a vector X, (n_x,)."""
-        x = np.zeros(self.n_variables)
-        for label, value in self.mechanism.reference:
-            x[self.variable(label).index] = value
-        return x
+    @functools.cached_property
+    def pattern(self) -> tuple[tuple[int, ...], ...]:
+        """Per row of F, the columns of E_k that are not identically zero."""
+        return tuple(tuple(j for j in range(self.n_variables) if self.Ek[i, j] != 0)
+                     for i in range(self.n_equations))
 
     # -- numeric evaluation (plain lambdify; the compiled kernels are kinematics.kernels) --
     @functools.cached_property
@@ -202,15 +119,7 @@ class SymbolicModel:
     # -- construction ------------------------------------------------------------------
     def _classify(self, index: int, label: str, used: set[sp.Symbol]) -> Variable:
         link_name, comp = label.rsplit(".", 1)
-        link = self.mechanism.link(link_name)
-        if isinstance(link, SerialLink) and comp in link.joint.active:
-            kind = VariableKind.ACTIVE
-        elif isinstance(link, MobileLink) and comp in link.operational:
-            kind = VariableKind.OPERATIONAL
-        elif self.symbols[index] not in used:
-            kind = VariableKind.IDLE
-        else:
-            kind = VariableKind.PASSIVE
+        kind = variable_kind(self.mechanism, label, self.symbols[index] not in used)
         return Variable(index, self.symbols[index].name, label, link_name, comp, kind)
 
     def _transform(self, name: str) -> sp.Matrix:
@@ -222,7 +131,7 @@ class SymbolicModel:
             T = self._transform(link.father)
             if not link.placement.is_identity:
                 T = T * placement_matrix(link.placement)
-            T = T * _joint_motion(link.joint.kind, q)
+            T = T * joint_motion(link.joint.kind, q)
         else:
             v = {c: self._by_label.get(f"{name}.{c}", sp.Integer(0)) for c in ("rx", "ry", "rz", "x", "y", "z")}
             R = sp.eye(3)
@@ -258,7 +167,7 @@ class SymbolicModel:
         kept: list[Equation] = []
         trivial: list[tuple[str, str]] = []
         for expr, label, comp, is_len in rows:
-            if _identically_zero(expr, self.symbols):
+            if is_identically_zero(expr):
                 trivial.append((label, comp))
             else:
                 kept.append(Equation(len(kept), expr, label, comp, is_len))
@@ -275,7 +184,7 @@ class SymbolicModel:
         return rf"F(\mathbf{{X}}) = \begin{{pmatrix}} {body} \end{{pmatrix}} = 0"
 
 
-def _identically_zero(expr: sp.Expr, symbols: tuple[sp.Symbol, ...]) -> bool:
+def is_identically_zero(expr: sp.Expr) -> bool:
     """True when ``expr`` is 0 for every X: literal zero, or zero at random points and simplifiable to 0."""
     if expr == 0:
         return True
