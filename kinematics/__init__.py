@@ -66,7 +66,7 @@ __all__ = [
     "left_null_space", "library_names", "load_mechanism", "load_robot_file", "parse_robot",
     "singularity_report", "solve_closure", "library_path", "resolve_robot", "euler_xyz_to_matrix",
     "homogeneous", "matrix_to_euler_xyz", "DEFAULT_THRESHOLD", "KINDS", "scaled_blocks",
-    "Chain", "attached_poses",
+    "Chain", "attached_poses", "link_poses", "solve_kernel",
     "Kernels", "Motion", "MotionStop", "Solution", "Velocities", "WorkingMode",
     "check_configuration", "forward_kinematics", "forward_velocity", "inverse_kinematics",
     "inverse_velocity", "load_kernels", "motion_to_dict", "passive_velocity", "simulate_motion",
@@ -81,7 +81,8 @@ __all__ = [
 _LAZY = {
     "SymbolicModel": "model.symbolic", "ParametricModel": "model.parametric",
     "Kernels": "kernels.runtime", "load_kernels": "kernels.runtime",
-    "Chain": "kernels.chain", "attached_poses": "kernels.chain",
+    "Chain": "kernels.chain", "attached_poses": "kernels.chain", "link_poses": "kernels.chain",
+    "solve_kernel": "kernels.runtime",
     "Solution": "motion.solvers", "WorkingMode": "motion.solvers",
     "check_configuration": "motion.solvers", "forward_kinematics": "motion.solvers",
     "inverse_kinematics": "motion.solvers", "working_mode": "motion.solvers",

@@ -69,6 +69,10 @@ def entry(name: str):
     return dispatcher
 
 
+solve_kernel = routines.solve
+"""The shared compiled ``solve(target, guess, params, x_out, info, mode, gf, gi)``, for other compiled code:
+a caller that binds a robot's ``Kernels.gf`` and ``Kernels.gi`` calls it as :meth:`Kernels.solve` does."""
+
 _steps: dict[str, object] = {}
 
 BACKGROUND_STEPS = ("elimination_step",)

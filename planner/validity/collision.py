@@ -189,7 +189,12 @@ class SceneCollision:
             return self._enclosures.touches(groups)
         if groups is not None or self._active is not None:
             self._activate(groups)
-        verdict = world_touch(self._F, self._I, 0.0)
+        return self.settle(world_touch(self._F, self._I, 0.0))
+
+    def settle(self, verdict: int) -> bool:
+        """Whether the compiled world's ``verdict`` (:func:`~planner.geometry.broadphase.world_touch`'s, for the
+        poses in the buffer) means contact: 1 does; mesh pairs it left (-k) are asked of fcl."""
+        self._hit = None
         if verdict >= 0:
             if verdict == 1:
                 self._hit = self.compiled.hit()

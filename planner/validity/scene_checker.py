@@ -41,6 +41,7 @@ from kinematics import attached_poses
 from ..geometry import Clearance, RobotGeometry, derive_geometry
 from ..scene import Scene, rest_configuration
 from .collision import SceneCollision
+from .fused import LIMITS, FusedStates
 from .motion import RAKE, REFINE, bisect_walk, certify_step, rake_order, sweep_bound
 from .rejections import Rejections
 from .robot_checker import JointSolution, RobotChecker
@@ -109,12 +110,17 @@ class SceneChecker:
         """Touching pairs that no motion changes (a moving robot's base plate and an obstacle or a resting
         robot): when any, no state is valid, as fcl sees it."""
         self.rejections.names = self.collision.row_names
+        self.fused: FusedStates | None = None
+        """The one-call state check (:mod:`planner.validity.fused`): compiled kinematics and collisions only."""
         self._row_views = {name: self.collision.P[rows] for name, rows in self._rows.items()}
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
         self.offsets_of = {r.name: (int(self.offsets[i]), int(self.offsets[i + 1])) for i, r in enumerate(self.moving)}
         self._parts = [(r.name, self.checkers[r.name], slice(int(self.offsets[i]), int(self.offsets[i + 1])))
                        for i, r in enumerate(self.moving)]  # the hot loop's lookups, done once
+        if backend == "compiled" and self.collision.compiled is not None and self.moving:
+            self.fused = FusedStates(self._parts, self._pose_args, {n: s.start for n, s in self._rows.items()},
+                                     self.collision.compiled.F, self.collision.compiled.I)
         self.n_checks = 0
         self.n_motion_checks = 0
         self.n_motion_states = 0
@@ -206,6 +212,8 @@ class SceneChecker:
         if self.static_violation is not None or self.static_contacts:
             self.count_collision(x, self._static_pair())
             return False
+        if self.fused is not None:
+            return self._fused_verdict(x)
         for name, rc, part in self._parts:
             q = rc.solve_fast(np.ascontiguousarray(x[part]))
             if q is None:
@@ -215,6 +223,22 @@ class SceneChecker:
             self.count_collision(x, self.collision.hit())
             return False
         return True
+
+    def _fused_verdict(self, x: np.ndarray) -> bool:
+        """:meth:`is_valid` in one compiled call (:mod:`planner.validity.fused`), refusals counted as before."""
+        x = np.ascontiguousarray(x, dtype=float)
+        if self.fused.check(x):
+            return True
+        k, status = (int(v) for v in self.fused.out)
+        if k >= 0:  # a robot failed its kinematic checks
+            name, rc, part = self._parts[k]
+            reason = "limits" if status == LIMITS else rc.rejection_reason(status)
+            self.rejections.state(name, reason, x[part])
+            return False
+        if not self.collision.settle(status):
+            return True
+        self.count_collision(x, self.collision.hit())
+        return False
 
     def _static_pair(self) -> tuple[int, int] | None:
         """The rows of the static pair that refuses every state."""
