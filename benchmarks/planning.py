@@ -4,7 +4,8 @@ For every shipped scene (every task planned jointly; tripod-octet also one robot
 another) and for the narrow passage of tripod-cell alone (tripod_a through its window, the
 other robots at their starts), plan with N seeds with each checker, in the same run:
 
-- ``compiled``: compiled kinematics and compiled collisions (the default);
+- ``compiled``: compiled kinematics and compiled collisions, each state in one compiled call
+  (the default);
 - ``fcl``: compiled kinematics and the previous collision path (enclosure pre-check, fcl's
   narrow phase), the checker before the compiled narrow phase;
 - ``numpy``: the plain-numpy kinematics of the same semantics (lambdified F and E_k, Python
@@ -12,7 +13,8 @@ other robots at their starts), plan with N seeds with each checker, in the same 
 
 Prints a table: success, median and 90th-percentile search time, the simplification time,
 the median wall time of the whole ``plan_scene`` (search, simplification, independent
-re-validation), validity checks per second, and where the checker's time goes.
+re-validation), validity checks per second, and where the checker's time goes (kinematics,
+singularity measures and collisions called one by one, and the one-call state checks).
 
     python benchmarks/planning.py [--seeds 20] [--fcl-seeds 20] [--baseline-seeds 5] [--octet-seeds 5]
                                   [--time 30] [--json FILE]
@@ -34,7 +36,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 
 from planner import RobotChecker, SceneChecker, load_scene, plan_scene, task_vector  # noqa: E402
-from planner.validity import SceneCollision  # noqa: E402
+from planner.validity import FusedStates, SceneCollision  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = [  # (label, scene file, robots planned or None for every task, mode)
@@ -95,6 +97,7 @@ def run_case(label, scene, robots, mode, impl, seeds, time_limit):
         timers.wrap(RobotChecker, "reference_measures", "singularity")
         timers.wrap(SceneCollision, "touches", "collision")
         timers.wrap(SceneCollision, "clearance", "collision")
+        timers.wrap(FusedStates, "check", "fused")
         try:
             t0 = time.perf_counter()
             out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend,
@@ -109,11 +112,12 @@ def run_case(label, scene, robots, mode, impl, seeds, time_limit):
             "simplify_s": out.timings.get("simplify_s", 0.0), "wall_s": wall, "checks": checks,
             "is_valid_s": timers.t["is_valid"], "kinematics_s": timers.t["kinematics"],
             "singularity_s": timers.t["singularity"], "collision_s": timers.t["collision"],
+            "fused_s": timers.t["fused"],
         })
     found = [r for r in rows if r["found"]]
     search = [r["search_s"] for r in found]
     # kinematics includes the singularity measures it calls (numpy checker): shares of their sum
-    tot = sum(r["kinematics_s"] + r["collision_s"] for r in rows) or float("nan")
+    tot = sum(r["kinematics_s"] + r["collision_s"] + r["fused_s"] for r in rows) or float("nan")
     sing = sum(r["singularity_s"] for r in rows)
     return {
         "case": label, "backend": impl, "seeds": seeds, "success": len(found),
@@ -127,6 +131,7 @@ def run_case(label, scene, robots, mode, impl, seeds, time_limit):
         "share_kinematics": (sum(r["kinematics_s"] for r in rows) - sing) / tot,
         "share_singularity": sing / tot,
         "share_collision": sum(r["collision_s"] for r in rows) / tot,
+        "share_fused": sum(r["fused_s"] for r in rows) / tot,
     }
 
 
@@ -197,7 +202,7 @@ def main() -> int:
 
 def print_table(results: list[dict], single: dict[str, float]) -> None:
     head = (f"{'case':<30} {'checker':<9} {'solved':>7} {'median s':>9} {'p90 s':>8} {'simplify s':>10} "
-            f"{'wall s':>7} {'reval s':>7} {'checks/s':>10} {'kin':>5} {'sing':>5} {'coll':>5}")
+            f"{'wall s':>7} {'reval s':>7} {'checks/s':>10} {'kin':>5} {'sing':>5} {'coll':>5} {'fused':>5}")
     print()
     print(head)
     print("-" * len(head))
@@ -205,11 +210,13 @@ def print_table(results: list[dict], single: dict[str, float]) -> None:
         print(f"{r['case']:<30} {r['backend']:<9} {r['success']:>3}/{r['seeds']:<3} {r['search_median_s']:>9.3f} "
               f"{r['search_p90_s']:>8.3f} {r['simplify_median_s']:>10.3f} {r['wall_median_s']:>7.2f} "
               f"{r['validation_median_s']:>7.2f} {r['checks_per_s']:>10.0f} "
-              f"{r['share_kinematics']:>5.0%} {r['share_singularity']:>5.0%} {r['share_collision']:>5.0%}")
+              f"{r['share_kinematics']:>5.0%} {r['share_singularity']:>5.0%} {r['share_collision']:>5.0%} "
+              f"{r['share_fused']:>5.0%}")
     print()
     print("wall: the whole plan_scene (search, simplification, steps, independent re-validation); reval: the latter.")
     print("kin/sing/coll: share of the checker's time in kinematics, singularity measures and collisions")
-    print("(the compiled kernels fuse the singularity measures into the inverse kinematics: counted in kin).")
+    print("(the compiled kernels fuse the singularity measures into the inverse kinematics: counted in kin);")
+    print("fused: the one-call state checks (kinematics and collisions together), the rest being motion checks.")
     print("one 3-SPS state check in tripod-cell (tripod_a alone): " + ", ".join(
         f"{k} {v:.1f} us ({1e6 / v:.0f} checks/s)" for k, v in single.items()))
     for label in dict.fromkeys(r["case"] for r in results):
