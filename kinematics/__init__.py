@@ -72,7 +72,7 @@ __all__ = [
     "inverse_velocity", "load_kernels", "motion_to_dict", "passive_velocity", "simulate_motion",
     "working_mode", "BoundModel", "ModelTable", "ParameterSlot", "Row", "Topology", "ParametricModel",
     "BOUNDS", "MAX_COUNT", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_STRING", "Bound", "is_finite", "out_of_bounds",
-    "structure_problem",
+    "structure_problem", "solve_forward", "solve_inverse", "Mode", "ModeSet", "assembly_modes", "working_modes",
 ]
 
 # The symbolic layer (sympy) and the numeric layer (compiled kernels, solvers, velocities,
@@ -83,8 +83,11 @@ _LAZY = {
     "Kernels": "kernels.runtime", "load_kernels": "kernels.runtime",
     "Chain": "kernels.chain", "attached_poses": "kernels.chain",
     "Solution": "motion.solvers", "WorkingMode": "motion.solvers",
-    "check_configuration": "motion.solvers", "forward_kinematics": "motion.solvers",
-    "inverse_kinematics": "motion.solvers", "working_mode": "motion.solvers",
+    "check_configuration": "motion.solvers", "forward_kinematics": "motion.modes",
+    "inverse_kinematics": "motion.modes", "working_mode": "motion.solvers",
+    "solve_forward": "motion.solvers", "solve_inverse": "motion.solvers",
+    "Mode": "motion.modes", "ModeSet": "motion.modes", "assembly_modes": "motion.modes",
+    "working_modes": "motion.modes",
     "Velocities": "motion.velocity", "forward_velocity": "motion.velocity",
     "inverse_velocity": "motion.velocity", "passive_velocity": "motion.velocity",
     "Motion": "motion.simulation", "MotionStop": "motion.simulation",

@@ -116,13 +116,25 @@ class Robot:
         return load_kernels(self.model, self.analysis, state=self._cache)
 
     def inverse_kinematics(self, x_op, guess=None, **options):
-        """Joint values placing the platform at ``x_op`` (:func:`kinematics.motion.solvers.inverse_kinematics`)."""
-        from .motion.solvers import inverse_kinematics
+        """Joint values placing the platform at ``x_op``, in the robot's mode (:func:`kinematics.motion.modes.inverse_kinematics`)."""
+        from .motion.modes import inverse_kinematics
 
         return inverse_kinematics(self, x_op, guess, **options)
 
     def forward_kinematics(self, q_a, guess=None, **options):
-        """Platform pose for actuator values ``q_a`` (:func:`kinematics.motion.solvers.forward_kinematics`)."""
-        from .motion.solvers import forward_kinematics
+        """Platform pose for actuator values ``q_a``, in the robot's mode (:func:`kinematics.motion.modes.forward_kinematics`)."""
+        from .motion.modes import forward_kinematics
 
         return forward_kinematics(self, q_a, guess, **options)
+
+    def assembly_modes(self, q_a, **options):
+        """Every assembly mode found at actuator values ``q_a`` (:func:`kinematics.motion.modes.assembly_modes`)."""
+        from .motion.modes import assembly_modes
+
+        return assembly_modes(self, q_a, **options)
+
+    def working_modes(self, x_op, **options):
+        """Every working mode found at operational values ``x_op`` (:func:`kinematics.motion.modes.working_modes`)."""
+        from .motion.modes import working_modes
+
+        return working_modes(self, x_op, **options)

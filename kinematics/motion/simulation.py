@@ -32,7 +32,7 @@ import numpy as np
 from ..analysis.singularity import DEFAULT_THRESHOLD, KINDS, representation_singularities
 from ..exceptions import KinematicsError
 from ..kernels import layout as kn
-from .solvers import forward_kinematics, inverse_kinematics
+from .solvers import solve_forward, solve_inverse
 from .velocity import forward_velocity, inverse_velocity
 
 DRIVES = ("platform", "actuators")
@@ -309,7 +309,7 @@ def _start_state(run: _Drive, x0: np.ndarray, tol: float, check_limits: bool) ->
         cur = _State(0.0, x, info, status)
         cur.x[:] = x0
         return cur
-    solver = inverse_kinematics if run.drive == "platform" else forward_kinematics
+    solver = solve_inverse if run.drive == "platform" else solve_forward
     sol = solver(run.robot, first, x0, tol=tol, thresholds=run.thresholds, check_limits=check_limits)
     _, info = k.new_outputs()
     status = int(k.measure(sol.x, run.params, info))

@@ -1,4 +1,4 @@
-"""Inverse and forward kinematics in the robot's working mode, with joint limits.
+"""Inverse and forward kinematics by Newton from a guess (the fast path), with joint limits.
 
 Both solvers run a damped Newton (Gauss-Newton where the system is not square) on the
 closure equations F(X) = 0 inside the compiled kernels (:mod:`kinematics.kernels`):
@@ -23,6 +23,13 @@ a type II singularity), so equal signs together with continuation from the refer
 identify the assembly and leg branches. Joint limits are checked too: P strokes, R
 ranges, explicit bounds, and U/S cones (the angle between the joint's outgoing z axis
 and its rest z axis: cos = cos(rx) cos(ry)).
+
+Signs are not enough on every robot: on a *cuspidal* one (the generic 3-RPR) two
+assembly modes can share every sign, and a Newton solve from the reference may land on the
+other one. :func:`solve_inverse` and :func:`solve_forward` are the fast path, deciding the
+working mode by signs only; the public :func:`kinematics.forward_kinematics` and
+:func:`kinematics.inverse_kinematics` (:mod:`kinematics.motion.modes`) confirm the robot's
+mode by continuation along the straight path.
 
 Every result says what it is (converged, in working mode, within limits, why not);
 nothing is returned silently wrong.
@@ -60,7 +67,7 @@ class WorkingMode:
 
 @dataclass(frozen=True)
 class Solution:
-    """Outcome of :func:`inverse_kinematics`, :func:`forward_kinematics` or :func:`check_configuration`."""
+    """Outcome of the inverse or forward kinematics (:func:`solve_inverse`, :func:`kinematics.forward_kinematics`, ...) or :func:`check_configuration`."""
 
     converged: bool
     """True when ||F(x)||_2 <= tol and no link constraint is met at a false (half-turn) root."""
@@ -69,7 +76,13 @@ class Solution:
     residual: float
     """||F(x)||_2 [length unit]."""
     in_working_mode: bool
-    """The signature at x equals the reference's (False when not converged)."""
+    """x is in the robot's mode (False when not converged). From
+    :func:`kinematics.forward_kinematics` / :func:`kinematics.inverse_kinematics` (default
+    ``mode_check="continuation"``): x is reached from the guess (default the reference) by
+    continuation along the straight actuator (resp. operational) path without meeting a
+    singularity. From :func:`solve_forward`, :func:`solve_inverse`,
+    :func:`check_configuration` or ``mode_check="signs"``: only that the signature at x
+    equals the reference's, which another assembly mode of a cuspidal robot can share."""
     limits_ok: bool
     """Every joint limit holds (False when not converged)."""
     limit: str | None
@@ -102,7 +115,7 @@ class Solution:
 
     @property
     def ok(self) -> bool:
-        """Converged, in the working mode and within the joint limits."""
+        """Converged, in the robot's mode (see ``in_working_mode``) and within the joint limits."""
         return self.converged and self.in_working_mode and self.limits_ok
 
     @property
@@ -143,7 +156,7 @@ def _vector(values, n: int, what: str, names: list[str]) -> np.ndarray:
     return np.ascontiguousarray(v)
 
 
-def _target(robot, values, idx, what: str) -> np.ndarray:
+def target_vector(robot, values, idx, what: str) -> np.ndarray:
     """The values of the variables ``idx``: an array in that order, or a mapping by label or unique component name."""
     labels = _labels(robot, idx)
     if not isinstance(values, Mapping):
@@ -210,8 +223,8 @@ def _solution(robot, x: np.ndarray, info: np.ndarray, status: int, what: str,
         parts.append(
             f"{what} did not converge: ||F|| = {res:.3g} > {tol:g} after "
             f"{int(info[kn.I_ITERATIONS])} Newton iterations (and continuation in up to "
-            f"{CONTINUATION_STEPS[-1]} steps); the target is probably out of reach. Largest "
-            f"residuals: {_worst_equations(robot, x)}"
+            f"{CONTINUATION_STEPS[-1]} steps) from the guess. Largest residuals: "
+            f"{_worst_equations(robot, x)}"
         )
     else:
         if not in_mode:
@@ -271,7 +284,7 @@ def _solve(robot, kernel, target: np.ndarray, target_idx: np.ndarray, guess: np.
     return result
 
 
-def inverse_kinematics(
+def solve_inverse(
     robot,
     x_op,
     guess=None,
@@ -282,7 +295,10 @@ def inverse_kinematics(
     check_limits: bool = True,
     continuation: bool = True,
 ) -> Solution:
-    """Joint values (q_a and q_p, all of X) placing the platform at ``x_op``.
+    """Joint values (q_a and q_p, all of X) placing the platform at ``x_op``, by Newton from ``guess``.
+
+    The fast path: the working mode is decided by signs (see ``Solution.in_working_mode``);
+    :func:`kinematics.inverse_kinematics` confirms it by continuation.
 
     Args:
         robot: a :class:`~kinematics.robot.Robot`.
@@ -300,14 +316,14 @@ def inverse_kinematics(
         continuation: when the direct solve fails, approach ``x_op`` in sub-steps.
     """
     k = robot.kernels
-    target = _target(robot, x_op, k.operational, "x_op")
+    target = target_vector(robot, x_op, k.operational, "x_op")
     params = k.params(tol=tol, max_iter=max_iter, thresholds=thresholds, check_limits=check_limits)
     x, info, status, steps = _solve(robot, k.ik, target, k.operational, _guess(robot, guess), params,
                                     continuation)
     return _solution(robot, x, info, status, "inverse kinematics", params, steps)
 
 
-def forward_kinematics(
+def solve_forward(
     robot,
     q_a,
     guess=None,
@@ -318,15 +334,16 @@ def forward_kinematics(
     check_limits: bool = True,
     continuation: bool = True,
 ) -> Solution:
-    """Platform pose (X_op) and passive joints for actuator values ``q_a``.
+    """Platform pose (X_op) and passive joints for actuator values ``q_a``, by Newton from ``guess``.
 
-    Arguments as in :func:`inverse_kinematics`, with ``q_a`` a mapping by label or an
-    array (n_a,) in the order of ``robot.model.active``. Forward kinematics has several assembly modes; the one
-    returned is the one reached from ``guess`` (default: the reference), and
-    ``in_working_mode`` tells whether it is the robot's.
+    Arguments as in :func:`solve_inverse`, with ``q_a`` a mapping by label or an
+    array (n_a,) in the order of ``robot.model.active``. Forward kinematics has several
+    assembly modes; the one returned is the one Newton reaches from ``guess`` (default: the
+    reference), and ``in_working_mode`` only says that its signs are the reference's:
+    :func:`kinematics.forward_kinematics` says whether it is the robot's mode.
     """
     k = robot.kernels
-    target = _target(robot, q_a, k.active, "q_a")
+    target = target_vector(robot, q_a, k.active, "q_a")
     params = k.params(tol=tol, max_iter=max_iter, thresholds=thresholds, check_limits=check_limits)
     x, info, status, steps = _solve(robot, k.fk, target, k.active, _guess(robot, guess), params,
                                     continuation)
@@ -341,7 +358,10 @@ def check_configuration(
     thresholds: dict[str, float] | None = None,
     check_limits: bool = True,
 ) -> Solution:
-    """Residual, working mode, joint limits and singularity measures at a configuration ``x`` (n_x,)."""
+    """Residual, working-mode signs, joint limits and singularity measures at a configuration ``x`` (n_x,).
+
+    ``in_working_mode`` is decided by signs only (see :class:`Solution`).
+    """
     k = robot.kernels
     xv = _vector(x, k.n_x, "x", [v.name for v in robot.model.variables])
     _, info = k.new_outputs()

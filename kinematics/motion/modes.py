@@ -1,0 +1,376 @@
+"""Assembly and working modes: every solution at a pose, its signature, and which one is the robot's.
+
+**Enumeration** (:func:`assembly_modes`, :func:`working_modes`). Every real solution of
+the forward kinematics at actuator values q_a (the *assembly modes*), or of the inverse
+kinematics at operational values X_op (the *working modes*: the branches of the legs), is
+found by *many seeds + Newton + deduplication*: :data:`SEEDS` starting configurations (the
+reference, then seeded random ones: every angle uniform in [-pi, pi], every length the
+reference's value +- :data:`SEED_SPREAD` times the characteristic length L), each solved by
+the compiled kernels' Newton (in one parallel batch), the converged ones (false roots of
+link constraints dropped) wrapped to within pi of the reference on every angle, and two
+kept as one when their scaled distance is below :data:`DEDUP_TOL`. Limits: a seed method
+can miss a solution whose basin of attraction no seed falls in; nothing proves the list
+complete. The tests compare it with an exact count: the 3-RPR's elimination to a
+polynomial of degree 6 in the platform angle (Gosselin, Sefrioui and Richard) at a
+documented generic pose, where 200 seeds find the 6 real assembly modes, and the 2^3 leg
+branches of its inverse kinematics.
+
+**Signature.** Each solution carries the signs of det A and det B and of each square leg
+block of the inverse kinematics (the kernels' working-mode signature, see
+:mod:`kinematics.motion.solvers`), and a last entry, the *label*: its rank, counted from 0,
+among the solutions found that share every sign, in the lexicographic order of the solved
+coordinates (X_op for the forward kinematics, then q_p; q_a then q_p for the inverse). Signs
+alone do not separate the modes of a *cuspidal* robot such as the generic 3-RPR, whose
+assembly modes can share every sign (they are connected without crossing a singularity);
+the label does, but only at this pose: it names a solution of this list, not a branch.
+
+**The robot's mode.** ``is_reference_mode`` marks the solution reached from the reference
+(or from ``start``) by continuation along the *straight* actuator (resp. operational) path,
+with the singularity watch of :func:`kinematics.motion.simulation.simulate_motion`
+(stopping before a measure falls below its threshold, a determinant changes sign, or a leg
+changes branch). When the path meets a singularity, no solution is marked and
+``reference_path`` says where it ended. For a cuspidal robot this is path-dependent: another
+path from the reference, going round a cusp, reaches another assembly mode with the same
+signs without meeting a singularity.
+
+The same continuation decides :func:`forward_kinematics` and :func:`inverse_kinematics`:
+their ``in_working_mode`` means exactly "the robot's mode", and an unreachable target is
+told apart from one that is only outside the working mode.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis.singularity import DEFAULT_THRESHOLD
+from ..exceptions import KinematicsError
+from ..kernels import layout as kn
+from .simulation import MotionStop, simulate_motion
+from .solvers import Solution, solve_forward, solve_inverse, target_vector
+
+SEEDS = 200
+"""Starting configurations of an enumeration (the reference, then seeded random ones)."""
+
+SEED_SPREAD = 2.0
+"""Half-width of the seeds' lengths around the reference, in characteristic lengths L."""
+
+DEDUP_TOL = 1e-6
+"""Two solutions closer than this (scaled max-norm: rad, length / L; angles mod 2 pi) are one."""
+
+MATCH_TOL = 1e-5
+"""The continuation's end is the solution closer than this (scaled max-norm) to it."""
+
+MODE_CHECKS = ("continuation", "signs")
+"""What ``in_working_mode`` is decided by (see :func:`forward_kinematics`)."""
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One solution of an enumeration (:func:`assembly_modes`, :func:`working_modes`)."""
+
+    x: np.ndarray
+    """Every variable of X, (n_x,) [length unit, rad], angles within pi of the reference."""
+    signature: tuple[int, ...]
+    """The signs (det A, det B, each leg block; 0: not defined), then the label."""
+    label: int
+    """Rank among the solutions sharing every sign (0 when no other does)."""
+    sigma: dict[str, float]
+    """Scaled r-th singular values of N, A, B."""
+    distance: float
+    """Scaled Euclidean distance from the reference configuration (angles mod 2 pi)."""
+    is_reference_mode: bool
+    """Reached from the reference by continuation along the straight path, no singularity met."""
+    limits_ok: bool
+    """Every joint limit holds."""
+    residual: float
+    """||F(x)||_2 [length unit]."""
+
+
+@dataclass(frozen=True)
+class ModeSet:
+    """Every solution found at one target, and how the reference's branch reached it."""
+
+    kind: str
+    """"assembly" (forward kinematics at q_a) or "working" (inverse kinematics at X_op)."""
+    target: dict[str, float]
+    """The given actuator (resp. operational) values, by label."""
+    modes: tuple[Mode, ...]
+    """The solutions, ordered by signature."""
+    signature_labels: tuple[str, ...]
+    """What each entry of a signature is (the last: "label")."""
+    reference_path: MotionStop
+    """How the continuation from the reference along the straight path ended."""
+    method: str
+    """How the solutions were found, with the numbers."""
+    labels: tuple[str, ...] = field(default=(), repr=False)
+    """Label of every variable of X."""
+    operational: tuple[int, ...] = field(default=(), repr=False)
+    active: tuple[int, ...] = field(default=(), repr=False)
+
+    @property
+    def reference_mode(self) -> Mode | None:
+        """The robot's mode at the target, or None when its branch meets a singularity first."""
+        return next((m for m in self.modes if m.is_reference_mode), None)
+
+    def to_dict(self) -> dict:
+        """``{"modes": [{"x", "q_a", "signature", "is_reference_mode", "sigma", ...}], ...}``, JSON-ready."""
+
+        def num(v: float):
+            return float(v) if math.isfinite(v) else None
+
+        return {
+            "kind": self.kind,
+            "target": self.target,
+            "method": self.method,
+            "signature_labels": list(self.signature_labels),
+            "reference_path": {"reason": self.reference_path.reason, "message": self.reference_path.message,
+                               "event_s": self.reference_path.event_s},
+            "modes": [
+                {"x": {self.labels[i]: float(m.x[i]) for i in self.operational},
+                 "q_a": {self.labels[i]: float(m.x[i]) for i in self.active},
+                 "signature": list(m.signature), "is_reference_mode": m.is_reference_mode,
+                 "sigma": {key: num(v) for key, v in m.sigma.items()}, "distance": m.distance,
+                 "limits_ok": m.limits_ok}
+                for m in self.modes
+            ],
+        }
+
+
+def assembly_modes(robot, q_a, *, seeds: int = SEEDS, seed: int = 0, start=None,
+                   thresholds: dict[str, float] | None = None) -> ModeSet:
+    """Every real solution of the forward kinematics found at actuator values ``q_a``.
+
+    Args:
+        robot: a :class:`~kinematics.robot.Robot`.
+        q_a: actuator values, a mapping by label or an array (n_a,) in the order of
+            ``robot.model.active``.
+        seeds: starting configurations (the reference among them).
+        seed: seed of the random starting configurations.
+        start: the configuration (n_x,) the continuation starts from (default the reference).
+        thresholds: singularity thresholds {"N", "A", "B"} of the continuation's watch.
+    """
+    k = robot.kernels
+    return _modes(robot, "assembly", target_vector(robot, q_a, k.active, "q_a"), seeds, seed, start, thresholds)
+
+
+def working_modes(robot, x_op, *, seeds: int = SEEDS, seed: int = 0, start=None,
+                  thresholds: dict[str, float] | None = None) -> ModeSet:
+    """Every real solution of the inverse kinematics found at operational values ``x_op``.
+
+    Arguments as in :func:`assembly_modes`, with ``x_op`` a mapping by label or an array
+    (n_op,) in the order of ``robot.model.operational``.
+    """
+    k = robot.kernels
+    return _modes(robot, "working", target_vector(robot, x_op, k.operational, "x_op"), seeds, seed, start,
+                  thresholds)
+
+
+def _modes(robot, kind: str, target: np.ndarray, seeds: int, seed: int, start, thresholds) -> ModeSet:
+    if seeds < 1:
+        raise KinematicsError(f"seeds must be >= 1, got {seeds}")
+    k = robot.kernels
+    fixed = k.active if kind == "assembly" else k.operational
+    x0 = _start(robot, start)
+    solutions = _seeded_solutions(robot, kind, target, seeds, seed)
+    motion = simulate_motion(robot, [target], drive="actuators" if kind == "assembly" else "platform",
+                             start=x0, samples=1, check_limits=False, thresholds=thresholds)
+    end = motion.x[-1] if motion.completed else None
+    if end is not None and not any(scaled_gap(robot, end, x) < MATCH_TOL for x in solutions):
+        solutions.append(wrap_angles(robot, end))  # the seeds missed the reference's own solution
+    modes = _labelled(robot, kind, solutions, end)
+    labels = tuple(v.label for v in robot.model.variables)
+    n_conv = len(solutions)
+    return ModeSet(
+        kind=kind, target={labels[int(i)]: float(v) for i, v in zip(fixed, target, strict=True)},
+        modes=modes, signature_labels=(*k.signature_labels, "label"), reference_path=motion.stop,
+        method=(f"{seeds} seeds (seed {seed}) + Newton + deduplication (scaled tolerance {DEDUP_TOL:g}): "
+                f"{n_conv} distinct solution{'s' if n_conv != 1 else ''}; a seed method can miss solutions"),
+        labels=labels, operational=tuple(int(i) for i in k.operational),
+        active=tuple(int(i) for i in k.active),
+    )
+
+
+def _start(robot, start) -> np.ndarray:
+    k = robot.kernels
+    if start is None:
+        return k.x_ref.copy()
+    x0 = np.asarray(start.x if isinstance(start, Solution) else start, dtype=float).reshape(-1)
+    if x0.shape != (k.n_x,) or not np.all(np.isfinite(x0)):
+        raise KinematicsError(f"start must be {k.n_x} finite values, got {np.asarray(start)!r}")
+    return x0.copy()
+
+
+def _seeded_solutions(robot, kind: str, target: np.ndarray, seeds: int, seed: int) -> list[np.ndarray]:
+    """The distinct converged solutions from ``seeds`` starting configurations (one batch)."""
+    k = robot.kernels
+    rng = np.random.default_rng(seed)
+    angles = np.array([not v.is_length for v in robot.model.variables])
+    L = float(robot.mechanism.length_scale())
+    G = np.repeat(k.x_ref[None, :], seeds, axis=0)
+    n = seeds - 1
+    G[1:, angles] = rng.uniform(-math.pi, math.pi, size=(n, int(angles.sum())))
+    G[1:, ~angles] += rng.uniform(-SEED_SPREAD * L, SEED_SPREAD * L, size=(n, int((~angles).sum())))
+    T = np.ascontiguousarray(np.repeat(target[None, :], seeds, axis=0))
+    X, INFO = k.new_outputs(seeds)
+    ST = np.empty(seeds, dtype=np.int64)
+    params = k.params(check_limits=False)
+    (k.fk_batch if kind == "assembly" else k.ik_batch)(T, np.ascontiguousarray(G), params, X, INFO, ST)
+    found: list[np.ndarray] = []
+    for x, info in zip(X, INFO, strict=True):
+        if not info[kn.I_CONVERGED] or info[kn.I_FALSE_ROOT] >= 0:
+            continue
+        x = wrap_angles(robot, x)
+        if all(scaled_gap(robot, x, y) >= DEDUP_TOL for y in found):
+            found.append(x)
+    return found
+
+
+def wrap_angles(robot, x: np.ndarray) -> np.ndarray:
+    """``x`` (n_x,) with every angle brought within pi of the reference's."""
+    k = robot.kernels
+    out = np.array(x, dtype=float)
+    angles = np.array([not v.is_length for v in robot.model.variables])
+    ref = k.x_ref[angles]
+    out[angles] = ref + (out[angles] - ref + math.pi) % (2 * math.pi) - math.pi
+    return out
+
+
+def _differences(robot, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Scaled a - b, (n_x,): lengths over L, angles in rad wrapped to [-pi, pi)."""
+    k = robot.kernels
+    d = (np.asarray(a, dtype=float) - np.asarray(b, dtype=float)) / k.col_scale
+    angles = np.array([not v.is_length for v in robot.model.variables])
+    d[angles] = (d[angles] + math.pi) % (2 * math.pi) - math.pi
+    return d
+
+
+def scaled_gap(robot, a: np.ndarray, b: np.ndarray) -> float:
+    """Scaled max-norm distance between two configurations (angles mod 2 pi)."""
+    return float(np.max(np.abs(_differences(robot, a, b)))) if len(a) else 0.0
+
+
+def _labelled(robot, kind: str, solutions: list[np.ndarray], end: np.ndarray | None) -> tuple[Mode, ...]:
+    """Measure every solution, give it its signature and label, mark the continuation's end."""
+    k = robot.kernels
+    params = k.params()
+    solved = np.concatenate([k.operational, k.passive]) if kind == "assembly" else \
+        np.concatenate([k.active, k.passive])
+    measured = []
+    for x in solutions:
+        _, info = k.new_outputs()
+        k.measure(x, params, info)
+        signs = tuple(int(s) for s in info[kn.I_SIGNATURE: kn.I_SIGNATURE + len(k.ref_signature)])
+        measured.append((signs, tuple(x[solved] / k.col_scale[solved]), x, info))
+    measured.sort(key=lambda m: (m[0], m[1]))
+    modes, rank = [], {}
+    for signs, _, x, info in measured:
+        label = rank.get(signs, 0)
+        rank[signs] = label + 1
+        modes.append(Mode(
+            x=x, signature=(*signs, label), label=label,
+            sigma={"N": float(info[kn.I_SIGMA_N]), "A": float(info[kn.I_SIGMA_A]), "B": float(info[kn.I_SIGMA_B])},
+            distance=float(np.linalg.norm(_differences(robot, x, k.x_ref))),
+            is_reference_mode=end is not None and scaled_gap(robot, x, end) < MATCH_TOL,
+            limits_ok=bool(info[kn.I_LIMITS_OK]), residual=float(info[kn.I_RESIDUAL]),
+        ))
+    return tuple(modes)
+
+
+# -- forward and inverse kinematics in the robot's mode ----------------------------------------
+
+
+def forward_kinematics(robot, q_a, guess=None, *, mode_check: str = "continuation",
+                       thresholds: dict[str, float] | None = None, **options) -> Solution:
+    """Platform pose (X_op) and passive joints for actuator values ``q_a``, in the robot's mode.
+
+    Newton runs from ``guess`` (default the reference; see
+    :func:`kinematics.motion.solvers.solve_forward` for ``q_a``, ``guess`` and ``options``:
+    ``tol``, ``max_iter``, ``check_limits``, ``continuation``). The forward kinematics has
+    several assembly modes (:func:`assembly_modes`); the one returned is the robot's:
+
+    - ``mode_check="continuation"`` (default): the solution reached from ``guess`` by
+      continuation along the straight actuator path without meeting a singularity (the
+      watch of :func:`~kinematics.motion.simulation.simulate_motion`). ``in_working_mode``
+      (and ``ok``) mean exactly that. When the path meets a singularity first the solution
+      is not in the working mode and the message says where the branch ends, and whether
+      the target is out of reach (no assembly at all from :data:`SEEDS` seeds) or only out
+      of the working mode. For a cuspidal robot another path may reach another mode.
+    - ``mode_check="signs"``: the fast path: Newton's result, ``in_working_mode`` meaning
+      only that its signs equal the reference's; on a cuspidal robot (the 3-RPR) another
+      assembly mode with the same signs passes.
+    """
+    return _in_mode(robot, "assembly", q_a, guess, mode_check, thresholds, options)
+
+
+def inverse_kinematics(robot, x_op, guess=None, *, mode_check: str = "continuation",
+                       thresholds: dict[str, float] | None = None, **options) -> Solution:
+    """Joint values placing the platform at ``x_op``, in the robot's working mode.
+
+    As :func:`forward_kinematics`, along the straight operational path, with the arguments of
+    :func:`kinematics.motion.solvers.solve_inverse`.
+    """
+    return _in_mode(robot, "working", x_op, guess, mode_check, thresholds, options)
+
+
+def _in_mode(robot, kind: str, values, guess, mode_check: str, thresholds, options) -> Solution:
+    if mode_check not in MODE_CHECKS:
+        raise KinematicsError(f"mode_check must be one of {', '.join(MODE_CHECKS)}, got {mode_check!r}")
+    solve = solve_forward if kind == "assembly" else solve_inverse
+    sol = solve(robot, values, guess, thresholds=thresholds, **options)
+    if mode_check == "signs":
+        return sol
+    k = robot.kernels
+    fixed = k.active if kind == "assembly" else k.operational
+    x0 = _start(robot, guess)
+    target = sol.x[fixed] if sol.converged else target_vector(robot, values, fixed, "q_a" if kind == "assembly"
+                                                              else "x_op")
+    th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
+    motion = simulate_motion(robot, [target], drive="actuators" if kind == "assembly" else "platform",
+                             start=x0, samples=1, check_limits=False, thresholds=th,
+                             tol=options.get("tol", kn.DEFAULT_TOL))
+    if motion.completed:
+        if sol.converged and scaled_gap(robot, sol.x, motion.x[-1]) < MATCH_TOL:
+            return sol
+        again = solve(robot, values, motion.x[-1], thresholds=thresholds, **{**options, "continuation": False})
+        note = (" [the direct solve from the guess reached another solution; this one is the robot's, reached "
+                "by continuation along the straight path]")
+        return dataclasses.replace(again, message=again.message + note)
+    return _off_branch(robot, kind, sol, target, motion.stop, motion.q_a[-1] if kind == "assembly"
+                       else motion.x_op[-1], options)
+
+
+def _off_branch(robot, kind: str, sol: Solution, target: np.ndarray, stop: MotionStop, last: np.ndarray,
+                options) -> Solution:
+    """``sol`` marked outside the robot's mode, with where the branch ends and whether the target is reachable."""
+    what = "actuator" if kind == "assembly" else "operational"
+    name = "q_a" if kind == "assembly" else "X_op"
+    where = (f"its branch {_ending(stop)} at s = {stop.s:.3g} of the straight {what} path from the guess, at "
+             f"{name} = ({', '.join(f'{v:.6g}' for v in last)})")
+    if sol.converged:
+        msg = (f"{sol.message}; but this is not the robot's mode: {where}, so the solution found (signs "
+               f"{list(sol.signature)}) belongs to another mode")
+    else:
+        found = _seeded_solutions(robot, kind, target, SEEDS, 0)
+        tool = "assembly modes" if kind == "assembly" else "working modes"
+        if found:
+            msg = (f"not reachable in the working mode: {where}; {len(found)} other {tool} exist there "
+                   f"(`parakin modes` lists them). {sol.message.split('; the target is probably')[0]}")
+        else:
+            msg = (f"out of reach: no solution at all from {SEEDS} seeds ({where}). "
+                   f"{sol.message.split('; the target is probably')[0]}")
+    return dataclasses.replace(sol, in_working_mode=False, message=msg)
+
+
+def _ending(stop: MotionStop) -> str:
+    """How a branch ends, in words ("meets a type II (parallel) singularity ...")."""
+    if stop.reason == "singularity":
+        return f"meets a {stop.kind.split(':')[0]} (matrix {stop.matrix}, {stop.detection})"
+    if stop.reason == "unreachable":
+        return "leaves the workspace (the closure cannot be solved beyond)"
+    if stop.reason == "working_mode":
+        return f"changes working mode ({stop.kind})"
+    return f"ends ({stop.reason})"
