@@ -28,3 +28,7 @@ class AssemblyError(KinematicsError):
 
 class UnknownRobotError(KinematicsError):
     """A robot name is neither a library robot nor an existing robot file."""
+
+
+class ReferenceMovedWarning(UserWarning):
+    """Assembly moved a robot file's reference values more than a tolerance (see kinematics.analysis.assembly)."""

@@ -116,13 +116,13 @@ class Robot:
         return load_kernels(self.model, self.analysis, state=self._cache)
 
     def inverse_kinematics(self, x_op, guess=None, **options):
-        """Joint values placing the platform at ``x_op``, in the robot's mode (:func:`kinematics.motion.modes.inverse_kinematics`)."""
+        """Joint values placing the platform at ``x_op``, in the robot's mode (:mod:`kinematics.motion.modes`)."""
         from .motion.modes import inverse_kinematics
 
         return inverse_kinematics(self, x_op, guess, **options)
 
     def forward_kinematics(self, q_a, guess=None, **options):
-        """Platform pose for actuator values ``q_a``, in the robot's mode (:func:`kinematics.motion.modes.forward_kinematics`)."""
+        """Platform pose for actuator values ``q_a``, in the robot's mode (:mod:`kinematics.motion.modes`)."""
         from .motion.modes import forward_kinematics
 
         return forward_kinematics(self, q_a, guess, **options)

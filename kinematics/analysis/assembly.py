@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..description.topology import ConstraintKind
-from ..exceptions import AssemblyError
+from ..exceptions import AssemblyError, ReferenceMovedWarning
+
+REFERENCE_WARN = 1e-3
+"""A reference that moves more than this in assembly (scaled: rad, length / L) is warned about."""
+
+REFERENCE_LIMIT = 0.1
+"""A reference that moves more than this (scaled, about 5.7 deg) is refused, unless the robot
+file says ``reference_is_approximate = true``."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +83,91 @@ def solve_closure(
     converged = err <= tol * scale
     worst = tuple(int(i) for i in np.argsort(-np.abs(r))[:3]) if not converged else ()
     return AssemblyResult(x, err, it, converged, worst)
+
+
+@dataclass(frozen=True)
+class ReferenceShift:
+    """How far the assembly moved the robot file's ``[reference]`` values."""
+
+    distance: float
+    """Largest scaled change over the variables the file gives (rad, length / L)."""
+    variable: str | None
+    """Label of the variable that moved most (None when the file gives none)."""
+    change: float
+    """Its change [length unit or rad]."""
+    is_length: bool
+    """Whether that variable is a length."""
+    given: int
+    """Number of variables the file gives."""
+    approximate: bool
+    """The file says ``reference_is_approximate = true``, or its parameters were overridden (its
+    reference values describe the file's own numbers): reported, neither warned about nor refused."""
+
+    @property
+    def warned(self) -> bool:
+        """Moved more than :data:`REFERENCE_WARN`."""
+        return self.distance > REFERENCE_WARN
+
+    def describe(self) -> str:
+        """One line: how far, and the variable that moved most."""
+        if self.variable is None:
+            return "the file gives no reference value"
+        change = f"{self.change:.3g}" if self.is_length else f"{math.degrees(self.change):.3g} deg"
+        return (f"assembly moved the file's reference by {self.distance:.3g} (scaled; {self.given} values given): "
+                f"{self.variable} moved {change}")
+
+    def to_dict(self) -> dict:
+        """JSON-ready."""
+        return {"distance": self.distance, "variable": self.variable, "change": self.change,
+                "given": self.given, "warned": self.warned, "approximate": self.approximate,
+                "warn_above": REFERENCE_WARN, "limit": REFERENCE_LIMIT}
+
+
+def reference_shift(model, x: np.ndarray) -> ReferenceShift:
+    """How far the assembled ``x`` (n_x,) is from the file's reference values (the given ones only)."""
+    mech = model.mechanism
+    L = mech.length_scale()
+    worst = (0.0, None, 0.0, False)
+    for label, value in mech.reference:
+        v = model.variable(label)
+        change = float(x[v.index] - value)
+        scaled = abs(change) / L if v.is_length else abs(change)
+        if worst[1] is None or scaled > worst[0]:
+            worst = (scaled, label, change, v.is_length)
+    return ReferenceShift(*worst, given=len(mech.reference),
+                          approximate=bool(mech.reference_is_approximate))
+
+
+def check_reference_shift(model, x: np.ndarray) -> ReferenceShift:
+    """The :func:`reference_shift` of ``x``: warned about above REFERENCE_WARN, refused above REFERENCE_LIMIT.
+
+    Neither when the reference is approximate (``ReferenceShift.approximate``).
+
+    Raises:
+        AssemblyError: the reference moved more than :data:`REFERENCE_LIMIT` and the file does
+            not say ``reference_is_approximate = true``; the message gives the closest
+            configuration found.
+    """
+    shift = reference_shift(model, x)
+    where = f"{model.mechanism.source}: reference: " if model.mechanism.source else ""
+    if shift.distance > REFERENCE_LIMIT and not shift.approximate:
+        closest = ", ".join(f'"{label}" = {_shown(model, label, x):.6g}' for label, _ in model.mechanism.reference)
+        raise AssemblyError(
+            f"{where}{shift.describe()}, more than the limit {REFERENCE_LIMIT:g}: the closed configuration found "
+            f"is not the one the file describes. Closest configuration found: {closest} (angles in the file's "
+            f"unit). Correct the [reference], or say `reference_is_approximate = true` in the file to accept it")
+    if shift.warned and not shift.approximate:
+        warnings.warn(f"{where}{shift.describe()} (warned above {REFERENCE_WARN:g}; refused above "
+                      f"{REFERENCE_LIMIT:g} unless reference_is_approximate = true)", ReferenceMovedWarning,
+                      stacklevel=3)
+    return shift
+
+
+def _shown(model, label: str, x: np.ndarray) -> float:
+    """The value of ``label`` at ``x`` in the file's units (angles in degrees when the file's are)."""
+    v = model.variable(label)
+    unit = model.mechanism.angle_unit
+    return float(x[v.index]) if v.is_length or unit == "rad" else math.degrees(float(x[v.index]))
 
 
 def assemble(model, x0: np.ndarray | None = None, *, tol: float = 1e-12, max_iter: int = 100) -> AssemblyResult:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .assembly import assemble
+from .assembly import ReferenceShift, assemble, check_reference_shift
 from .elimination import eliminate, numeric_rank
 from .singularity import SingularityReport, scaled_blocks, singularity_report
 
@@ -54,6 +54,8 @@ class ModelAnalysis:
     """N, A, B measures at ``x``."""
     samples: int
     """Number of assembled configurations the generic ranks were taken over."""
+    reference_shift: ReferenceShift | None = None
+    """How far assembly moved the file's reference values (None when assembled from a given x0)."""
 
     @property
     def degree_of_overconstraint(self) -> int:
@@ -87,6 +89,7 @@ def analyze(model, x0: np.ndarray | None = None, *, samples: int = 3, seed: int 
     rank is the largest, since rank can only drop at special configurations.
     """
     ref = assemble(model, x0)
+    shift = check_reference_shift(model, ref.x) if x0 is None else None
     L = model.mechanism.length_scale()
     rng = np.random.default_rng(seed)
     configs = [ref.x]
@@ -135,4 +138,5 @@ def analyze(model, x0: np.ndarray | None = None, *, samples: int = 3, seed: int 
         reference_is_singular=ref_rank < rank_E or report.singular,
         singularities=report,
         samples=len(configs),
+        reference_shift=shift,
     )

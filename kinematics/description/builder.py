@@ -104,6 +104,10 @@ class MechanismBuilder:
         self._links: list[Link] = []
         self._constraints: list[Constraint] = []
         self._reference: dict[str, float] = {}
+        self.reference_is_approximate = False
+        """The reference is a rough guess (the robot file's ``reference_is_approximate``)."""
+        self.angle_unit = "deg"
+        """Unit of the angles of the robot file (for reports)."""
 
     # -- links -------------------------------------------------------------------------
     def serial(
@@ -279,6 +283,8 @@ class MechanismBuilder:
             parameters=tuple(self._parameters.items()),
             description=self._description,
             source=self._source,
+            reference_is_approximate=self.reference_is_approximate,
+            angle_unit=self.angle_unit,
         )
         self._check_reference(set(mech.variable_labels()))
         if not any(

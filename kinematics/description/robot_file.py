@@ -21,7 +21,7 @@ from .topology import Mechanism
 
 _TOP_KEYS = {
     "name", "description", "length_unit", "angle_unit", "characteristic_length",
-    "parameters", "base", "links", "constraints", "reference",
+    "parameters", "base", "links", "constraints", "reference", "reference_is_approximate",
 }
 _SERIAL_KEYS = {
     "name", "type", "father", "joint", "offset", "rotation", "active", "stroke", "range",
@@ -165,6 +165,12 @@ class _Reader:
             parameters=self.params,
             source=self.source,
         )
+        approximate = d.get("reference_is_approximate", False)
+        if not isinstance(approximate, bool):
+            raise self.fail("reference_is_approximate", f"expected true or false, got {approximate!r}")
+        # the reference describes the file's own numbers: for overridden parameters it is a guess
+        builder.reference_is_approximate = approximate or bool(self.overrides)
+        builder.angle_unit = unit
         links = d.get("links", [])
         if not isinstance(links, list) or not links:
             raise self.fail("links", "expected at least one [[links]] table")

@@ -321,6 +321,10 @@ class Mechanism:
     """Free text."""
     source: str | None = None
     """File the mechanism was read from, if any."""
+    reference_is_approximate: bool = False
+    """The reference is a rough guess: assembly may move it beyond the refusal limit."""
+    angle_unit: str = "deg"
+    """Unit of the angles of the file the mechanism was read from (for reports)."""
 
     def link(self, name: str) -> Link:
         """Return the link called ``name``."""

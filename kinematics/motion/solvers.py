@@ -67,7 +67,7 @@ class WorkingMode:
 
 @dataclass(frozen=True)
 class Solution:
-    """Outcome of the inverse or forward kinematics (:func:`solve_inverse`, :func:`kinematics.forward_kinematics`, ...) or :func:`check_configuration`."""
+    """Outcome of an inverse or forward kinematics solve, or of :func:`check_configuration`."""
 
     converged: bool
     """True when ||F(x)||_2 <= tol and no link constraint is met at a false (half-turn) root."""

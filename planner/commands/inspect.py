@@ -53,6 +53,7 @@ def report(robot: Robot) -> dict:
         "characteristic_length": s.length_scale,
         "assembled": {v.name: float(a.x[v.index]) for v in m.variables},
         "residual": a.residual,
+        "reference_shift": a.reference_shift.to_dict() if a.reference_shift is not None else None,
         "reference_is_singular": a.reference_is_singular,
         "singularity": {
             k: {"sigma": v.sigma, "rank": v.rank, "expected_rank": v.expected_rank,
@@ -102,6 +103,11 @@ def _text(robot: Robot) -> str:
     lines.append(f"at the assembled reference (max|F| = {a.residual:.2g}; scale L = {s.length_scale:g} "
                  f"{robot.mechanism.length_unit}):")
     lines.append(s.describe())
+    shift = a.reference_shift
+    if shift is not None:
+        note = (" (the file's values are approximate: not checked)" if shift.approximate else
+                " -- WARNING: more than the tolerance" if shift.warned else "")
+        lines.append(f"  {shift.describe()}{note}")
     return "\n".join(lines)
 
 
