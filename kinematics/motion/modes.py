@@ -357,11 +357,10 @@ def _off_branch(robot, kind: str, sol: Solution, target: np.ndarray, stop: Motio
         found = _seeded_solutions(robot, kind, target, SEEDS, 0)
         tool = "assembly modes" if kind == "assembly" else "working modes"
         if found:
-            msg = (f"not reachable in the working mode: {where}; {len(found)} other {tool} exist there "
-                   f"(`parakin modes` lists them). {sol.message.split('; the target is probably')[0]}")
+            msg = (f"not reachable in the working mode: {where}; {len(found)} {tool} exist there, none on that "
+                   f"branch (`parakin modes` lists them). {sol.message}")
         else:
-            msg = (f"out of reach: no solution at all from {SEEDS} seeds ({where}). "
-                   f"{sol.message.split('; the target is probably')[0]}")
+            msg = f"out of reach: no solution at all from {SEEDS} seeds ({where}). {sol.message}"
     return dataclasses.replace(sol, in_working_mode=False, message=msg)
 
 
