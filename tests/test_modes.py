@@ -139,6 +139,35 @@ def test_3rpr_inverse_kinematics_has_its_eight_leg_branches(generic):
     assert sum(m.is_reference_mode for m in found.modes) == 1
 
 
+def test_6ups_inverse_kinematics_has_its_two_to_the_six_leg_branches():
+    """Each 6-UPS leg has two branches (length +-|P_i - A_i|): 64 working modes, Euler aliases not counted."""
+    r = Robot.load("6ups")
+    k = r.kernels
+    found = r.working_modes(k.x_ref[k.operational])
+    assert len(found.modes) == 64 and len({m.signature for m in found.modes}) == 64
+    lengths = np.array([m.x[k.active] for m in found.modes])
+    assert np.allclose(np.abs(lengths), np.abs(k.x_ref[k.active]), atol=1e-9)
+    assert len({tuple(np.sign(row)) for row in lengths}) == 64
+
+
+def test_3sps_assembly_modes_are_the_two_mirror_images_of_trilateration():
+    """The paper's 3-SPS legs meet at the platform point: two assembly modes, mirrored in the base plane."""
+    r = Robot.load("3sps-paper")
+    k = r.kernels
+    found = r.assembly_modes((48.0, 50.0, 47.0))
+    assert len(found.modes) == 2
+    a, b = (np.array(platform_point(r, m.x)) for m in found.modes)
+    assert np.allclose(a[:2], b[:2], atol=1e-9) and abs(a[2] + b[2]) < 1e-9 and abs(a[2]) > 1.0
+    assert found.reference_mode is not None and platform_point(r, found.reference_mode.x)[2] > 0
+    assert k.x_ref[r.model.variable("platform.z").index] > 0
+
+
+def platform_point(robot: Robot, x: np.ndarray) -> tuple[float, float, float]:
+    """(x, y, z) of the platform at configuration ``x``."""
+    m = robot.model
+    return tuple(float(x[m.variable(f"platform.{c}").index]) for c in ("x", "y", "z"))
+
+
 def robot_text(**changes: str) -> str:
     """The 3-RPR robot file with some of its lines (by key) replaced."""
     lines = library_path("3rpr").read_text().splitlines()

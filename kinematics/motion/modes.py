@@ -8,7 +8,11 @@ reference, then seeded random ones: every angle uniform in [-pi, pi], every leng
 reference's value +- :data:`SEED_SPREAD` times the characteristic length L), each solved by
 the compiled kernels' Newton (in one parallel batch), the converged ones (false roots of
 link constraints dropped) wrapped to within pi of the reference on every angle, and two
-kept as one when their scaled distance is below :data:`DEDUP_TOL`. Limits: a seed method
+kept as one when every link frame has the same origin and z axis (and every mobile link the
+same orientation) within :data:`DEDUP_TOL` (:func:`pose_key`): Euler-angle aliases of U and S
+joints and idle spins are not modes; the one nearest the reference stands for them. For the
+inverse kinematics the leg blocks are independent (the platform is given): every branch of
+a leg some seed found is combined with every branch of the others. Limits: a seed method
 can miss a solution whose basin of attraction no seed falls in; nothing proves the list
 complete. The tests compare it with an exact count: the 3-RPR's elimination to a
 polynomial of degree 6 in the platform angle (Gosselin, Sefrioui and Richard) at a
@@ -41,12 +45,14 @@ told apart from one that is only outside the working mode.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..analysis.singularity import DEFAULT_THRESHOLD
+from ..description.topology import MobileLink
 from ..exceptions import KinematicsError
 from ..kernels import layout as kn
 from .simulation import MotionStop, simulate_motion
@@ -59,10 +65,14 @@ SEED_SPREAD = 2.0
 """Half-width of the seeds' lengths around the reference, in characteristic lengths L."""
 
 DEDUP_TOL = 1e-6
-"""Two solutions closer than this (scaled max-norm: rad, length / L; angles mod 2 pi) are one."""
+"""Two solutions whose link frames are closer than this are one (:func:`pose_key`: origins / L,
+unit z axes and mobile links' rotations, max-norm)."""
 
 MATCH_TOL = 1e-5
-"""The continuation's end is the solution closer than this (scaled max-norm) to it."""
+"""The continuation's end is the solution whose link frames are closer than this to it."""
+
+MAX_COMBINATIONS = 4096
+"""Most combinations of leg branches an inverse-kinematics enumeration forms."""
 
 MODE_CHECKS = ("continuation", "signs")
 """What ``in_working_mode`` is decided by (see :func:`forward_kinematics`)."""
@@ -179,7 +189,7 @@ def _modes(robot, kind: str, target: np.ndarray, seeds: int, seed: int, start, t
     motion = simulate_motion(robot, [target], drive="actuators" if kind == "assembly" else "platform",
                              start=x0, samples=1, check_limits=False, thresholds=thresholds)
     end = motion.x[-1] if motion.completed else None
-    if end is not None and not any(scaled_gap(robot, end, x) < MATCH_TOL for x in solutions):
+    if end is not None and not any(same_pose(robot, end, x) for x in solutions):
         solutions.append(wrap_angles(robot, end))  # the seeds missed the reference's own solution
     modes = _labelled(robot, kind, solutions, end)
     labels = tuple(v.label for v in robot.model.variables)
@@ -219,14 +229,90 @@ def _seeded_solutions(robot, kind: str, target: np.ndarray, seeds: int, seed: in
     ST = np.empty(seeds, dtype=np.int64)
     params = k.params(check_limits=False)
     (k.fk_batch if kind == "assembly" else k.ik_batch)(T, np.ascontiguousarray(G), params, X, INFO, ST)
+    idle = np.asarray(robot.model.idle, dtype=np.int64)
+    X[:, idle] = k.x_ref[idle]  # idle variables are in no equation: their seeds' values mean nothing
+    converged = [wrap_angles(robot, x) for x, info in zip(X, INFO, strict=True)
+                 if info[kn.I_CONVERGED] and info[kn.I_FALSE_ROOT] < 0]
+    if kind == "working" and converged:
+        converged = _leg_combinations(robot, converged)
+    return _distinct(robot, converged)
+
+
+def _distinct(robot, solutions: list[np.ndarray]) -> list[np.ndarray]:
+    """One solution per posture (:func:`pose_key`), the nearest the reference standing for its aliases."""
+    k = robot.kernels
+    solutions = sorted(solutions, key=lambda x: float(np.linalg.norm(_differences(robot, x, k.x_ref))))
     found: list[np.ndarray] = []
-    for x, info in zip(X, INFO, strict=True):
-        if not info[kn.I_CONVERGED] or info[kn.I_FALSE_ROOT] >= 0:
-            continue
-        x = wrap_angles(robot, x)
-        if all(scaled_gap(robot, x, y) >= DEDUP_TOL for y in found):
+    keys: list[np.ndarray] = []
+    for x in solutions:
+        key = pose_key(robot, x)
+        if all(float(np.max(np.abs(key - other))) >= DEDUP_TOL for other in keys):
             found.append(x)
+            keys.append(key)
     return found
+
+
+def _leg_combinations(robot, solutions: list[np.ndarray]) -> list[np.ndarray]:
+    """Every combination of the legs' branches seen among ``solutions`` (same X_op), each checked.
+
+    With the platform given, the closure splits into independent leg blocks: a branch of
+    each leg found by any seed combines with every branch of the others (2^k for k legs of
+    two branches each, as the 3-SPS and 6-UPS legs' closed forms say). At most
+    :data:`MAX_COMBINATIONS` combinations are formed.
+    """
+    k = robot.kernels
+    blocks = [np.asarray(cols, dtype=np.int64) for _, cols in k.binding.structure.ik_blocks]
+    options = []
+    for cols in blocks:
+        per_leg = _distinct(robot, [_with(k.x_ref, cols, x) for x in solutions])
+        options.append([x[cols] for x in per_leg])
+    if not blocks or math.prod(len(o) for o in options) > MAX_COMBINATIONS:
+        return solutions
+    params = k.params(check_limits=False)
+    combined = []
+    for choice in itertools.product(*options):
+        x = solutions[0].copy()
+        for cols, values in zip(blocks, choice, strict=True):
+            x[cols] = values
+        _, info = k.new_outputs()
+        k.measure(x, params, info)
+        if info[kn.I_RESIDUAL] <= kn.DEFAULT_TOL * 10 and info[kn.I_FALSE_ROOT] < 0:
+            combined.append(x)
+    return combined + solutions
+
+
+def _with(x: np.ndarray, cols: np.ndarray, source: np.ndarray) -> np.ndarray:
+    """``x`` with the columns ``cols`` taken from ``source``."""
+    out = x.copy()
+    out[cols] = source[cols]
+    return out
+
+
+def pose_key(robot, x: np.ndarray) -> np.ndarray:
+    """The configuration as its links see it: every frame's origin (/ L) and z axis, a mobile link's rotation.
+
+    Two solutions with the same key are one mode: the Euler-angle aliases of a U or S joint
+    ((rx + pi, pi - ry, ...) turns the outgoing link about its own z axis) and idle spins
+    change the variables, not the mechanism's posture (idle variables are taken at the
+    reference's values).
+    """
+    L = float(robot.mechanism.length_scale())
+    x = np.array(x, dtype=float)
+    idle = np.asarray(robot.model.idle, dtype=np.int64)
+    x[idle] = robot.kernels.x_ref[idle]
+    T = robot.model.transforms_numeric(x)
+    mobile = {link.name for link in robot.mechanism.links if isinstance(link, MobileLink)}
+    parts = []
+    for name, M in T.items():
+        parts += [M[:3, 3] / L, M[:3, 2]]
+        if name in mobile:
+            parts.append(M[:3, :3].ravel())
+    return np.concatenate(parts)
+
+
+def same_pose(robot, a: np.ndarray, b: np.ndarray, tol: float = MATCH_TOL) -> bool:
+    """Whether configurations ``a`` and ``b`` (n_x,) are one posture (:func:`pose_key`) within ``tol``."""
+    return float(np.max(np.abs(pose_key(robot, a) - pose_key(robot, b)))) < tol
 
 
 def wrap_angles(robot, x: np.ndarray) -> np.ndarray:
@@ -274,7 +360,7 @@ def _labelled(robot, kind: str, solutions: list[np.ndarray], end: np.ndarray | N
             x=x, signature=(*signs, label), label=label,
             sigma={"N": float(info[kn.I_SIGMA_N]), "A": float(info[kn.I_SIGMA_A]), "B": float(info[kn.I_SIGMA_B])},
             distance=float(np.linalg.norm(_differences(robot, x, k.x_ref))),
-            is_reference_mode=end is not None and scaled_gap(robot, x, end) < MATCH_TOL,
+            is_reference_mode=end is not None and same_pose(robot, x, end),
             limits_ok=bool(info[kn.I_LIMITS_OK]), residual=float(info[kn.I_RESIDUAL]),
         ))
     return tuple(modes)
@@ -333,7 +419,7 @@ def _in_mode(robot, kind: str, values, guess, mode_check: str, thresholds, optio
                              start=x0, samples=1, check_limits=False, thresholds=th,
                              tol=options.get("tol", kn.DEFAULT_TOL))
     if motion.completed:
-        if sol.converged and scaled_gap(robot, sol.x, motion.x[-1]) < MATCH_TOL:
+        if sol.converged and same_pose(robot, sol.x, motion.x[-1]):
             return sol
         again = solve(robot, values, motion.x[-1], thresholds=thresholds, **{**options, "continuation": False})
         note = (" [the direct solve from the guess reached another solution; this one is the robot's, reached "
