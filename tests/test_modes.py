@@ -109,6 +109,20 @@ def test_signs_pass_every_same_sign_mode_continuation_picks_the_reference_one(ge
     assert sol.in_working_mode and np.max(np.abs(sol.x - ref.x)) < 1e-6
 
 
+def test_a_same_sign_mode_found_by_newton_is_not_the_robots_when_its_branch_meets_type_ii(generic):
+    """Newton from the reference lands on a same-sign mode the signs accept; the continuation refuses it, saying why."""
+    q_a = (0.348, 0.318, 0.625)
+    fast = solve_forward(generic, q_a)
+    assert fast.converged and fast.in_working_mode  # the signs are the reference's
+    sol = generic.forward_kinematics(q_a)
+    assert sol.converged and not sol.in_working_mode and not sol.ok
+    assert np.allclose(sol.x, fast.x)
+    assert sol.message.startswith("not the robot's mode: its branch meets a type II (parallel) singularity")
+    assert "of the straight actuator path" in sol.message and "is another assembly mode" in sol.message
+    found = generic.assembly_modes(q_a)
+    assert found.reference_mode is None and found.reference_path.reason == "singularity"
+
+
 def test_fk_says_not_reachable_in_the_working_mode_and_where_the_branch_ends(generic):
     """Where real assembly modes exist but the reference's branch meets type II first, the message says so."""
     q_a = (0.73, 0.44, 0.49)

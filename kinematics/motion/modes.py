@@ -437,8 +437,9 @@ def _off_branch(robot, kind: str, sol: Solution, target: np.ndarray, stop: Motio
     where = (f"its branch {_ending(stop)} at s = {stop.s:.3g} of the straight {what} path from the guess, at "
              f"{name} = ({', '.join(f'{v:.6g}' for v in last)})")
     if sol.converged:
-        msg = (f"{sol.message}; but this is not the robot's mode: {where}, so the solution found (signs "
-               f"{list(sol.signature)}) belongs to another mode")
+        tool = "assembly mode" if kind == "assembly" else "working mode"
+        msg = (f"not the robot's mode: {where}; the solution found (signs {[int(v) for v in sol.signature]}, "
+               f"{sol.message}) is another {tool}")
     else:
         found = _seeded_solutions(robot, kind, target, SEEDS, 0)
         tool = "assembly modes" if kind == "assembly" else "working modes"
