@@ -98,7 +98,7 @@ def test_generic_3rpr_has_the_six_assembly_modes_of_the_elimination(generic):
 
 
 def test_signs_pass_every_same_sign_mode_continuation_picks_the_reference_one(generic):
-    """Newton from any same-sign mode passes the sign check; forward_kinematics returns the continuation's one."""
+    """Every same-sign mode passes the sign check; forward_kinematics accepts only the continuation's one."""
     found = generic.assembly_modes(POSE)
     ref = found.reference_mode
     same = [m for m in found.modes if m.signature[:-1] == ref.signature[:-1]]
@@ -107,6 +107,12 @@ def test_signs_pass_every_same_sign_mode_continuation_picks_the_reference_one(ge
         assert solve_forward(generic, POSE, mode.x).in_working_mode  # signs cannot tell them apart
     sol = generic.forward_kinematics(POSE)
     assert sol.in_working_mode and np.max(np.abs(sol.x - ref.x)) < 1e-6
+    other = next(m for m in same if m is not ref)
+    from_other = generic.forward_kinematics(POSE, other.x)
+    assert from_other.converged and np.allclose(from_other.x, other.x, atol=1e-9)
+    assert not from_other.in_working_mode
+    assert from_other.message.startswith("not the robot's mode: the solution reached from the guess is another "
+                                         "assembly mode")
 
 
 def test_a_same_sign_mode_found_by_newton_is_not_the_robots_when_its_branch_meets_type_ii(generic):

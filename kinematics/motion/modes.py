@@ -29,7 +29,7 @@ assembly modes can share every sign (they are connected without crossing a singu
 the label does, but only at this pose: it names a solution of this list, not a branch.
 
 **The robot's mode.** ``is_reference_mode`` marks the solution reached from the reference
-(or from ``start``) by continuation along the *straight* actuator (resp. operational) path,
+(or from ``start`` when given) by continuation along the *straight* actuator (resp. operational) path,
 with the singularity watch of :func:`kinematics.motion.simulation.simulate_motion`
 (stopping before a measure falls below its threshold, a determinant changes sign, or a leg
 changes branch). When the path meets a singularity, no solution is marked and
@@ -376,18 +376,23 @@ def forward_kinematics(robot, q_a, guess=None, *, mode_check: str = "continuatio
     Newton runs from ``guess`` (default the reference; see
     :func:`kinematics.motion.solvers.solve_forward` for ``q_a``, ``guess`` and ``options``:
     ``tol``, ``max_iter``, ``check_limits``, ``continuation``). The forward kinematics has
-    several assembly modes (:func:`assembly_modes`); the one returned is the robot's:
+    several assembly modes (:func:`assembly_modes`); which one is the robot's:
 
-    - ``mode_check="continuation"`` (default): the solution reached from ``guess`` by
-      continuation along the straight actuator path without meeting a singularity (the
-      watch of :func:`~kinematics.motion.simulation.simulate_motion`). ``in_working_mode``
-      (and ``ok``) mean exactly that. When the path meets a singularity first the solution
-      is not in the working mode and the message says where the branch ends, and whether
-      the target is out of reach (no assembly at all from :data:`SEEDS` seeds) or only out
-      of the working mode. For a cuspidal robot another path may reach another mode.
-    - ``mode_check="signs"``: the fast path: Newton's result, ``in_working_mode`` meaning
-      only that its signs equal the reference's; on a cuspidal robot (the 3-RPR) another
-      assembly mode with the same signs passes.
+    - ``mode_check="continuation"`` (default): the robot's mode is the solution reached from
+      the *reference* by continuation along the straight actuator path without meeting a
+      singularity (the watch of :func:`~kinematics.motion.simulation.simulate_motion`);
+      ``in_working_mode`` (and ``ok``) mean exactly that Newton's solution is that one. With
+      ``guess=None`` the robot's mode is returned (found by the continuation when Newton
+      from the reference lands elsewhere); with a guess, the solution Newton reaches from it,
+      flagged when it is another mode. When the path meets a singularity first nothing is in
+      the working mode, and the message says where the branch ends and whether the target is
+      out of reach (no solution at all from :data:`SEEDS` seeds) or only out of the working
+      mode. For a cuspidal robot the robot's mode depends on that path: another path round a
+      cusp reaches another mode with the same signs.
+    - ``mode_check="signs"``: the fast path (about a thousandth of the cost on the 3-RPR,
+      ``benchmarks/modes.py``): Newton's result, ``in_working_mode`` meaning only that its
+      signs equal the reference's; on a cuspidal robot (the 3-RPR) another assembly mode
+      with the same signs passes.
     """
     return _in_mode(robot, "assembly", q_a, guess, mode_check, thresholds, options)
 
@@ -411,20 +416,26 @@ def _in_mode(robot, kind: str, values, guess, mode_check: str, thresholds, optio
         return sol
     k = robot.kernels
     fixed = k.active if kind == "assembly" else k.operational
-    x0 = _start(robot, guess)
     target = sol.x[fixed] if sol.converged else target_vector(robot, values, fixed, "q_a" if kind == "assembly"
                                                               else "x_op")
     th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
     motion = simulate_motion(robot, [target], drive="actuators" if kind == "assembly" else "platform",
-                             start=x0, samples=1, check_limits=False, thresholds=th,
+                             start=k.x_ref, samples=1, check_limits=False, thresholds=th,
                              tol=options.get("tol", kn.DEFAULT_TOL))
     if motion.completed:
         if sol.converged and same_pose(robot, sol.x, motion.x[-1]):
             return sol
-        again = solve(robot, values, motion.x[-1], thresholds=thresholds, **{**options, "continuation": False})
-        note = (" [the direct solve from the guess reached another solution; this one is the robot's, reached "
-                "by continuation along the straight path]")
-        return dataclasses.replace(again, message=again.message + note)
+        if guess is None:  # the robot's own solution is what was asked for
+            again = solve(robot, values, motion.x[-1], thresholds=thresholds, **{**options, "continuation": False})
+            note = (" [Newton from the reference reached another solution; this one is the robot's, reached "
+                    "by continuation along the straight path]")
+            return dataclasses.replace(again, message=again.message + note)
+        if sol.converged:
+            shown = ", ".join(f"{v:.6g}" for v in motion.x[-1][k.operational])
+            return dataclasses.replace(sol, in_working_mode=False, message=(
+                f"not the robot's mode: the solution reached from the guess is another "
+                f"{'assembly' if kind == 'assembly' else 'working'} mode; the robot's (by continuation from "
+                f"the reference) has X_op = ({shown}) ({sol.message})"))
     return _off_branch(robot, kind, sol, target, motion.stop, motion.q_a[-1] if kind == "assembly"
                        else motion.x_op[-1], options)
 
@@ -434,7 +445,7 @@ def _off_branch(robot, kind: str, sol: Solution, target: np.ndarray, stop: Motio
     """``sol`` marked outside the robot's mode, with where the branch ends and whether the target is reachable."""
     what = "actuator" if kind == "assembly" else "operational"
     name = "q_a" if kind == "assembly" else "X_op"
-    where = (f"its branch {_ending(stop)} at s = {stop.s:.3g} of the straight {what} path from the guess, at "
+    where = (f"its branch {_ending(stop)} at s = {stop.s:.3g} of the straight {what} path from the reference, at "
              f"{name} = ({', '.join(f'{v:.6g}' for v in last)})")
     if sol.converged:
         tool = "assembly mode" if kind == "assembly" else "working mode"

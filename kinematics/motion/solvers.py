@@ -78,9 +78,9 @@ class Solution:
     in_working_mode: bool
     """x is in the robot's mode (False when not converged). From
     :func:`kinematics.forward_kinematics` / :func:`kinematics.inverse_kinematics` (default
-    ``mode_check="continuation"``): x is reached from the guess (default the reference) by
+    ``mode_check="continuation"``): x is the solution reached from the reference by
     continuation along the straight actuator (resp. operational) path without meeting a
-    singularity. From :func:`solve_forward`, :func:`solve_inverse`,
+    singularity (path-dependent on a cuspidal robot). From :func:`solve_forward`, :func:`solve_inverse`,
     :func:`check_configuration` or ``mode_check="signs"``: only that the signature at x
     equals the reference's, which another assembly mode of a cuspidal robot can share."""
     limits_ok: bool
