@@ -11,7 +11,7 @@ motion) -> ``robot`` (the facade). This module is the public API: everything in
 
 from __future__ import annotations
 
-from .analysis.assembly import AssemblyResult, assemble, solve_closure
+from .analysis.assembly import AssemblyResult, ReferenceShift, assemble, reference_shift, solve_closure
 from .analysis.elimination import eliminate, left_null_space
 from .analysis.mobility import ModelAnalysis, analyze
 from .analysis.singularity import (
@@ -50,7 +50,13 @@ from .description.topology import (
     Topology,
     VariableKind,
 )
-from .exceptions import AssemblyError, KinematicsError, RobotDefinitionError, UnknownRobotError
+from .exceptions import (
+    AssemblyError,
+    KinematicsError,
+    ReferenceMovedWarning,
+    RobotDefinitionError,
+    UnknownRobotError,
+)
 from .model.bound import BoundModel
 from .model.table import ModelTable
 from .model.variables import Equation, Row, Variable
@@ -73,6 +79,7 @@ __all__ = [
     "working_mode", "BoundModel", "ModelTable", "ParameterSlot", "Row", "Topology", "ParametricModel",
     "BOUNDS", "MAX_COUNT", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_STRING", "Bound", "is_finite", "out_of_bounds",
     "structure_problem", "solve_forward", "solve_inverse", "Mode", "ModeSet", "assembly_modes", "working_modes",
+    "ReferenceMovedWarning", "ReferenceShift", "reference_shift",
 ]
 
 # The symbolic layer (sympy) and the numeric layer (compiled kernels, solvers, velocities,

@@ -243,6 +243,23 @@ def test_modes_command_prints_the_modes_as_json(tmp_path):
     assert set(modes[0]["x"]) == {"platform.x", "platform.y", "platform.rz"}
 
 
+def test_modes_command_prints_the_working_modes_as_text():
+    """``parakin modes 3rpr --platform`` (rz in degrees) lists the 8 leg branches and marks the robot's one."""
+    run = subprocess.run([sys.executable, "-m", "planner", "modes", "3rpr", "--platform", "30,0,0"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "8 working modes (inverse kinematics) at platform.rz = 30 deg, platform.x = 0, platform.y = 0" in run.stdout
+    assert run.stdout.count("ROBOT'S MODE") == 1
+
+
+def test_modes_command_refuses_a_wrong_number_of_values():
+    """Two values for three actuators: exit status 2 and a message naming the expected values."""
+    run = subprocess.run([sys.executable, "-m", "planner", "modes", "3rpr", "--actuators", "0.3,0.3"],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert "has 2 values; expected 3: leg1_p.z, leg2_p.z, leg3_p.z" in run.stderr
+
+
 @pytest.mark.slow
 def test_planned_nonsingular_assembly_mode_change_of_the_cuspidal_3rpr(tmp_path, generic):
     """Two same-sign assembly modes at one q_a are joined by a planned, re-validated path clear of type II.

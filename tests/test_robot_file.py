@@ -69,7 +69,7 @@ def test_builder_and_file_give_the_same_mechanism():
     b.mobile("platform", operational=("x", "y", "z"), radius=4.0)
     for i in range(1, 4):
         b.point(f"leg{i}_p", "platform")
-    b.reference(dict(from_file.reference))
+    b.reference(dict(from_file.reference), approximate=True)  # the file says reference_is_approximate
     built = b.build()
     assert dataclasses.replace(from_file, source=None) == built
     assert Robot(built).model.equation_strings() == Robot(from_file).model.equation_strings()

@@ -259,8 +259,13 @@ class MechanismBuilder:
         placement = _placement(offset, rotation, f"constraints[{len(self._constraints)}]")
         return self._constraint(ConstraintKind.LINK, first, second, None, None, placement, name)
 
-    def reference(self, values: Mapping[str, float]) -> MechanismBuilder:
-        """Set approximate values of variables ("link.component" labels) [unit, rad]."""
+    def reference(self, values: Mapping[str, float], *, approximate: bool = False) -> MechanismBuilder:
+        """Set approximate values of variables ("link.component" labels) [unit, rad].
+
+        ``approximate``: the values are a rough guess, so assembly may move them beyond the
+        refusal limit (the robot file's ``reference_is_approximate``).
+        """
+        self.reference_is_approximate = self.reference_is_approximate or approximate
         for label, value in values.items():
             self._reference[label] = _finite(value, f"reference.{label}", "reference value")
         return self
