@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kinematics import AssemblyError, Robot, library_path, solve_forward
+from kinematics import AssemblyError, Robot, RobotDefinitionError, library_path, solve_forward
 from kinematics.exceptions import ReferenceMovedWarning
 
 GENERIC = {"rp": 0.4, "psi1": 50.0, "psi2": 240.0, "psi3": 315.0, "swing": 300.0}
@@ -218,6 +218,15 @@ def test_a_reference_far_from_any_closure_is_refused_unless_approximate(tmp_path
         warnings.simplefilter("error")
         shift = Robot.load(path).analysis.reference_shift
     assert shift.distance > 0.1 and shift.approximate
+
+
+def test_reference_is_approximate_must_be_a_boolean(tmp_path):
+    """A string for reference_is_approximate is refused, naming the file, the key and the value."""
+    path = tmp_path / "r.toml"
+    path.write_text('reference_is_approximate = "yes"\n' + robot_text())
+    with pytest.raises(RobotDefinitionError, match=r"r.toml: reference_is_approximate: expected true or false, "
+                                                   r"got 'yes'"):
+        Robot.load(path)
 
 
 def test_inspect_reports_the_reference_shift():

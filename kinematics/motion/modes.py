@@ -16,8 +16,10 @@ a leg some seed found is combined with every branch of the others. Limits: a see
 can miss a solution whose basin of attraction no seed falls in; nothing proves the list
 complete. The tests compare it with an exact count: the 3-RPR's elimination to a
 polynomial of degree 6 in the platform angle (Gosselin, Sefrioui and Richard) at a
-documented generic pose, where 200 seeds find the 6 real assembly modes, and the 2^3 leg
-branches of its inverse kinematics.
+documented generic pose, where 200 seeds find the 6 real assembly modes; the 2^k leg
+branches of the closed-form inverse kinematics (2^3 for the 3-RPR and the 3-SPS, 2^6 for the
+6-UPS); the two mirror assembly modes of the 3-SPS. Without such structure seeds miss
+solutions: at its reference pose the 6R arm's inverse kinematics gives 6.
 
 **Signature.** Each solution carries the signs of det A and det B and of each square leg
 block of the inverse kinematics (the kernels' working-mode signature, see
