@@ -191,16 +191,20 @@ def _modes(robot, kind: str, target: np.ndarray, seeds: int, seed: int, start, t
     motion = simulate_motion(robot, [target], drive="actuators" if kind == "assembly" else "platform",
                              start=x0, samples=1, check_limits=False, thresholds=thresholds)
     end = motion.x[-1] if motion.completed else None
-    if end is not None and not any(same_pose(robot, end, x) for x in solutions):
+    missed = end is not None and not any(same_pose(robot, end, x) for x in solutions)
+    if missed:
         solutions.append(wrap_angles(robot, end))  # the seeds missed the reference's own solution
     modes = _labelled(robot, kind, solutions, end)
     labels = tuple(v.label for v in robot.model.variables)
     n_conv = len(solutions)
+    legs = ", legs' branches combined" if kind == "working" else ""
     return ModeSet(
         kind=kind, target={labels[int(i)]: float(v) for i, v in zip(fixed, target, strict=True)},
         modes=modes, signature_labels=(*k.signature_labels, "label"), reference_path=motion.stop,
-        method=(f"{seeds} seeds (seed {seed}) + Newton + deduplication (scaled tolerance {DEDUP_TOL:g}): "
-                f"{n_conv} distinct solution{'s' if n_conv != 1 else ''}; a seed method can miss solutions"),
+        method=(f"{seeds} seeds (seed {seed}) + Newton{legs} + deduplication by posture (link frames within "
+                f"{DEDUP_TOL:g}): {n_conv} distinct solution{'s' if n_conv != 1 else ''}"
+                f"{' (one of them only from the continuation)' if missed else ''}; a seed method can miss "
+                f"solutions"),
         labels=labels, operational=tuple(int(i) for i in k.operational),
         active=tuple(int(i) for i in k.active),
     )
