@@ -205,6 +205,17 @@ def test_a_reference_that_moves_a_little_is_warned_about(tmp_path):
     assert 1e-3 < shift.distance < 0.1 and shift.variable == "leg1_p.z"
 
 
+def test_the_cli_prints_the_warning_on_one_line(tmp_path):
+    """``parakin inspect`` of a rounded reference warns on one stderr line naming the variable."""
+    path = tmp_path / "r.toml"
+    path.write_text(robot_text(**{"leg1_p.z": '"leg1_p.z" = 0.372'}))
+    run = subprocess.run([sys.executable, "-m", "planner", "inspect", str(path)], capture_output=True, text=True)
+    assert run.returncode == 0
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"parakin inspect: warning: {path}: reference: assembly moved")
+    assert "leg1_p.z moved" in lines[0] and "WARNING: more than the tolerance" in run.stdout
+
+
 def test_a_reference_far_from_any_closure_is_refused_unless_approximate(tmp_path):
     """A reference 40 deg off is refused with the closest configuration; reference_is_approximate accepts it."""
     path = tmp_path / "r.toml"

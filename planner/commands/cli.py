@@ -8,6 +8,7 @@ import importlib
 import logging
 import os
 import sys
+import warnings
 
 from kinematics import KinematicsError
 
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     log.setLevel(logging.WARNING if args.quiet else logging.INFO)
     quiet = args.quiet and not getattr(args, "json", False)
     try:
-        with _silenced(quiet):
+        with _silenced(quiet), _warnings_as_lines(args.command):
             return int(modules[args.command].run(args) or 0)
     except (KinematicsError, PlannerError) as e:
         print(f"parakin {args.command}: error: {one_line(str(e))}", file=sys.stderr)
@@ -109,6 +110,17 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(internal_error(args, e), file=sys.stderr)
         return INTERNAL_ERROR
+
+
+@contextlib.contextmanager
+def _warnings_as_lines(command: str):
+    """Warnings (a reference that assembly moved) as one line on stderr, "parakin COMMAND: warning: ..."."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"parakin {command}: warning: {one_line(str(message))}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
 
 
 @contextlib.contextmanager
