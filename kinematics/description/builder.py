@@ -104,6 +104,10 @@ class MechanismBuilder:
         self._links: list[Link] = []
         self._constraints: list[Constraint] = []
         self._reference: dict[str, float] = {}
+        self.reference_is_approximate = False
+        """The reference is a rough guess (the robot file's ``reference_is_approximate``)."""
+        self.angle_unit = "deg"
+        """Unit of the angles of the robot file (for reports)."""
 
     # -- links -------------------------------------------------------------------------
     def serial(
@@ -255,8 +259,13 @@ class MechanismBuilder:
         placement = _placement(offset, rotation, f"constraints[{len(self._constraints)}]")
         return self._constraint(ConstraintKind.LINK, first, second, None, None, placement, name)
 
-    def reference(self, values: Mapping[str, float]) -> MechanismBuilder:
-        """Set approximate values of variables ("link.component" labels) [unit, rad]."""
+    def reference(self, values: Mapping[str, float], *, approximate: bool = False) -> MechanismBuilder:
+        """Set approximate values of variables ("link.component" labels) [unit, rad].
+
+        ``approximate``: the values are a rough guess, so assembly may move them beyond the
+        refusal limit (the robot file's ``reference_is_approximate``).
+        """
+        self.reference_is_approximate = self.reference_is_approximate or approximate
         for label, value in values.items():
             self._reference[label] = _finite(value, f"reference.{label}", "reference value")
         return self
@@ -279,6 +288,8 @@ class MechanismBuilder:
             parameters=tuple(self._parameters.items()),
             description=self._description,
             source=self._source,
+            reference_is_approximate=self.reference_is_approximate,
+            angle_unit=self.angle_unit,
         )
         self._check_reference(set(mech.variable_labels()))
         if not any(
