@@ -119,15 +119,27 @@ def test_motion_across_a_singularity_is_refused(tmp_path):
 # -- the broad phase against brute-force FCL -------------------------------------------------------
 
 def _sample_states(checker: SceneChecker, rng: np.random.Generator, n: int) -> list[np.ndarray]:
-    """States between and around the tasks' starts and goals: most solve, some collide."""
-    start = np.concatenate([task_vector(r, "start") for r in checker.moving])
-    goal = np.concatenate([task_vector(r, "goal") for r in checker.moving])
-    lo = np.concatenate([[r.bounds[lab][0] for lab in r.operational_labels] for r in checker.moving])
-    hi = np.concatenate([[r.bounds[lab][1] for lab in r.operational_labels] for r in checker.moving])
+    """States between and around the tasks' starts and goals: most solve, some collide.
+
+    Each robot's part is drawn again (up to 20 times) until it solves, so that scenes of
+    many robots (tripod-octet) give states where every robot solves; with more than two
+    robots the spread shrinks, so that some states are free of every contact too.
+    """
+    spread = 0.25 * min(1.0, 2.0 / len(checker.moving))
     out = []
     for _ in range(n):
-        x = start + rng.uniform(0, 1) * (goal - start) + rng.normal(size=start.size) * 0.25 * (hi - lo)
-        out.append(np.clip(x, lo, hi))
+        parts = []
+        f = rng.uniform(0, 1)
+        for r in checker.moving:
+            start, goal = task_vector(r, "start"), task_vector(r, "goal")
+            lo = np.array([r.bounds[lab][0] for lab in r.operational_labels])
+            hi = np.array([r.bounds[lab][1] for lab in r.operational_labels])
+            for _ in range(20):
+                x = np.clip(start + f * (goal - start) + rng.normal(size=start.size) * spread * (hi - lo), lo, hi)
+                if checker.checkers[r.name].solve_fast(np.ascontiguousarray(x)) is not None:
+                    break
+            parts.append(x)
+        out.append(np.concatenate(parts))
     return out
 
 

@@ -13,7 +13,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scene import SceneRobot
-from ..validity import REFINE, JointSolution, Rejections, SceneChecker, bisect_walk, certify_step, sweep_bound
+from ..validity import (
+    RAKE,
+    REFINE,
+    JointSolution,
+    Rejections,
+    SceneChecker,
+    bisect_walk,
+    certify_step,
+    rake_order,
+    sweep_bound,
+)
 from .tasks import SPEED
 
 V_MAX = 2.0 * SPEED
@@ -97,7 +107,8 @@ class SpaceTimeChecker:
         self.n_checks = 0
         self.n_motion_checks = 0
         self.rejections = Rejections()
-        """What the search of this robot refused, by reason."""
+        """What the search of this robot refused, by reason (its robot checker counts here from now on)."""
+        self.rc.rejections = self.rejections
         # the largest clearance robot k's pairs may be held to (conservative for the motion bound)
         self.need = max([checker.clearance_of[robot.name]]
                         + [c for n, c in checker.clearance_of.items() if n != robot.name])
@@ -112,43 +123,43 @@ class SpaceTimeChecker:
         return {p.name: self.checker.shape_poses(p.name, p.q_at(t))
                 for p in self.earlier if not only_moving or t < p.end}
 
-    def pose_earlier(self, t: float) -> None:
-        """Pose every earlier robot at time t in the checker's collision world (skipping unchanged ones)."""
+    def pose_earlier(self, t: float, known: dict[str, np.ndarray] | None = None) -> None:
+        """Pose every earlier robot at time t in the checker's pose buffer (skipping unchanged ones).
+
+        ``known``: poses at t already computed for some of them.
+        """
         for p in self.earlier:
             last = self._posed_at.get(p.name)
             if last is not None and (last == t or (last >= p.end and t >= p.end)):
                 continue
-            self.checker.world.set_group_poses(p.name, self.checker.shape_poses(p.name, p.q_at(t)))
+            poses = known.get(p.name) if known else None
+            self.checker.place(p.name, poses if poses is not None else self.checker.shape_poses(p.name, p.q_at(t)))
             self._posed_at[p.name] = t
 
     def collides(self, t: float, poses: np.ndarray) -> bool:
         """Whether robot k, posed at ``poses``, touches anything (or comes within a clearance) at time t."""
         self.pose_earlier(t)
-        self.checker.world.set_group_poses(self.name, poses)
-        return self.checker.world.in_collision(self.groups) or (
-            self.need > 0.0 and self.checker.clearance_violation(self.name) is not None)
+        self.checker.place(self.name, poses)
+        return self.checker.collides(self.groups)
 
-    def clearance(self, t: float, poses: np.ndarray) -> float:
-        """Robot k's clearance (<= 0: contact) to everything, with the earlier robots at time t.
+    def clearance(self, t: float, poses: np.ndarray, known: dict[str, np.ndarray] | None = None) -> float:
+        """Lower bound of robot k's clearance to everything (0: contact), with the earlier robots at time t.
 
-        With safety distances: what is left beyond the largest clearance its pairs may need.
+        Capped at the checker's ``clearance_cap``: farther shapes cannot matter to a motion step.
+        With safety distances: what is left beyond each pair's clearance. ``known`` as for
+        :meth:`pose_earlier`.
         """
-        self.pose_earlier(t)
-        self.checker.world.set_group_poses(self.name, poses)
-        return self.checker.world.clearance(self.groups).distance - self.need
+        self.pose_earlier(t, known)
+        self.checker.place(self.name, poses)
+        return self.checker.clearance_bound(self.groups)
 
     def count_collision(self, x: np.ndarray) -> None:
-        """Count a state refused by :meth:`collides` (the world posed as it left it), with the pair."""
-        world = self.checker.world
-        pairs = world.contacts(self.groups, max_pairs=1)
-        if pairs:
-            self.rejections.state(self.name, "collision", x)
-            self.rejections.pair(*pairs[0])
-            return
-        violation = self.checker.clearance_violation(self.name)
-        self.rejections.state(self.name, "clearance", x)
-        if violation is not None:
-            self.rejections.pair(*violation[0])
+        """Count a state refused by :meth:`collides` (the buffer posed as it left it), with the pair."""
+        c = self.checker
+        hit = c.collision.hit()
+        if c.static_violation is not None or c.static_contacts:
+            hit = c._static_pair()
+        c.count_collision(x, hit, self.groups, self.rejections)
 
     def contacts(self, t: float, x: np.ndarray) -> list[str]:
         """Every reason why robot k is invalid at (x, t), for people."""
@@ -157,8 +168,8 @@ class SpaceTimeChecker:
             return [str(s.problem)]
         reasons = [m for m, _ in self.rc.problems(s.x, s.sigma, s.det_signs)]
         self.pose_earlier(t)
-        self.checker.world.set_group_poses(self.name, self.checker.shape_poses(self.name, s.x))
-        reasons += [f"collision: {a} touches {b}" for a, b in self.checker.world.contacts(self.groups, max_pairs=10)]
+        self.checker.place(self.name, self.checker.shape_poses(self.name, s.x))
+        reasons += [f"collision: {a} touches {b}" for a, b in self.checker.collision.contacts(self.groups, 10)]
         violation = self.checker.clearance_violation(self.name) if self.need > 0.0 and not reasons else None
         if violation is not None:
             (a, b), d, need = violation
@@ -171,11 +182,10 @@ class SpaceTimeChecker:
         """Validity of the state y (OMPL's validity callback); exact bool."""
         self.n_checks += 1
         x, t = self.split(y)
-        s = self.rc.solve(x)
-        if s.problem or not s.converged:
-            self.rejections.state(self.name, self.rc.reason_of(s), x)
+        q = self.rc.solve_fast(np.ascontiguousarray(x))  # counts its refusals in self.rejections
+        if q is None:
             return False
-        if self.collides(t, self.checker.shape_poses(self.name, s.x)):
+        if self.collides(t, self.checker.shape_poses(self.name, q)):
             self.count_collision(x)
             return False
         return True
@@ -208,6 +218,9 @@ class SpaceTimeChecker:
         step = self.checker.operational_step()
         overlap = max(0.0, min(t1, self.moving_until) - t0)
         n = max(1, math.ceil(dist / step), math.ceil(overlap * self.earlier_speed / step))
+        problem = self._rake(x0, x1, t0, t1, n, start)
+        if problem[0] is not None:
+            return problem
         walk = _SpaceTimeWalk(self, x0, x1, t0, t1, start, still=dist == 0.0, max_depth=max_depth)
         if walk.d <= 0.0:
             return "at 0: collision", "clearance" if self.need > 0.0 else "collision"
@@ -216,8 +229,30 @@ class SpaceTimeChecker:
             return problem, walk.reason
         if not walk.still:
             fresh = self.rc.solve(x1)
-            if not fresh.converged or not self.rc.same_branch(fresh.x, walk.prev.x):
+            if not fresh.converged or not self.rc.same_branch(fresh.x, walk.prev_x):
                 return "the solution continued along the motion differs from a fresh solve at its end", "branch_jump"
+        return None, ""
+
+    def _rake(self, x0: np.ndarray, x1: np.ndarray, t0: float, t1: float, n: int,
+              start: JointSolution) -> tuple[str | None, str]:
+        """Why a state k/n of the motion (coarse to fine, as the scene checker rakes) certainly fails, or None,
+        with its MOTION_REASONS entry.
+
+        Solved afresh from the start's solution; a state of the working mode that collides
+        or breaks a limit or margin is one the walk would refuse too.
+        """
+        for k in rake_order(n, RAKE):
+            f = k / n
+            x, t = np.ascontiguousarray(x0 + f * (x1 - x0)), t0 + f * (t1 - t0)
+            q, certain = self.rc.solve_verdict(x, start.x)
+            if q is None:
+                if certain:
+                    return f"at {f:.4f} of the motion (t = {t:.4g} s): {self.rc.solve(x, start.x).problem}", "state"
+                continue
+            if self.collides(t, self.checker.shape_poses(self.name, q)):
+                hit = self.checker.collision.hit()
+                touching = hit is None or self.need == 0.0 or self.checker.collision.touching(hit)
+                return f"at {f:.4f} of the motion (t = {t:.4g} s): collision", "collision" if touching else "clearance"
         return None, ""
 
 
@@ -228,7 +263,7 @@ class _SpaceTimeWalk:
                  start: JointSolution, *, still: bool, max_depth: int) -> None:
         self.st, self.x0, self.x1, self.t0, self.t1 = st, x0, x1, t0, t1
         self.start, self.still, self.max_depth = start, still, max_depth
-        self.prev = start
+        self.prev_x, self.prev_signs = start.x, start.det_signs
         self.prev_k = st.checker.shape_poses(st.name, start.x)
         self.prev_e = st.earlier_poses(t0, only_moving=True)
         self.d = st.clearance(t0, self.prev_k)
@@ -239,24 +274,25 @@ class _SpaceTimeWalk:
         st = self.st
         t = self.t0 + f * (self.t1 - self.t0)
         if self.still:
-            s, poses_k = self.start, self.prev_k
+            q, signs, poses_k = self.start.x, self.start.det_signs, self.prev_k
         else:
-            s = st.rc.solve(self.x0 + f * (self.x1 - self.x0), self.prev.x)
-            if s.problem or not s.converged:
+            x = np.ascontiguousarray(self.x0 + f * (self.x1 - self.x0))
+            q, signs = st.rc.solve_step(x, self.prev_x)
+            if q is None:  # ask the full solver what is wrong, for the message
                 self.reason = "state"
-                return f"at {f:.4f} of the motion (t = {t:.4g} s): {s.problem}"
-            if any(a and b and a != b for a, b in zip(self.prev.det_signs, s.det_signs, strict=True)):
+                return f"at {f:.4f} of the motion (t = {t:.4g} s): {st.rc.solve(x, self.prev_x).problem}"
+            if any(a and b and a != b for a, b in zip(self.prev_signs, signs, strict=True)):
                 self.reason = "singularity_crossed"
                 return f"at {f:.4f} of the motion: det A or det B changes sign: a singularity is crossed"
-            poses_k = st.checker.shape_poses(st.name, s.x)
+            poses_k = st.checker.shape_poses(st.name, q)
         poses_e = {p.name: st.checker.shape_poses(p.name, p.q_at(t)) for p in st.earlier if p.name in self.prev_e}
         own = 0.0 if self.still else sweep_bound(self.prev_k, poses_k, st.radii[st.name])
         others = max([sweep_bound(self.prev_e[name], P, st.radii[name]) for name, P in poses_e.items()], default=0.0)
         if max(own, others) > st.checker.sweep_step and depth < self.max_depth:
             return REFINE
-        d = st.clearance(t, poses_k)
+        d = st.clearance(t, poses_k, poses_e)
         if d <= 0.0:
-            pair = st.checker.world.contacts(st.groups, max_pairs=1)
+            pair = st.checker.collision.contacts(st.groups, max_pairs=1)
             self.reason = "collision" if pair or st.need == 0.0 else "clearance"
             if not pair:
                 near = st.checker.world.clearance(st.groups).pair
@@ -272,6 +308,6 @@ class _SpaceTimeWalk:
         if verdict is not None:
             self.reason = "not_certified"
             return f"at {f:.4f} of the motion (t = {t:.4g} s): {verdict}"
-        self.prev, self.prev_k, self.d = s, poses_k, d
+        self.prev_x, self.prev_signs, self.prev_k, self.d = q, signs, poses_k, d
         self.prev_e = {name: P for name, P in poses_e.items() if t < st.ends[name]}
         return None

@@ -10,6 +10,8 @@ import numpy as np
 
 REFINE = "refine"
 """What :func:`certify_step` answers when the step must be halved."""
+RAKE = 7
+"""How many states of a motion are raked before its walk: the middle, the quarters, the eighths."""
 
 
 def certify_step(sweep: float, d0: float, d1: float, depth: int, max_depth: int) -> str | None:
@@ -55,20 +57,48 @@ def bisect_walk(n: int, step: Callable[[float, int], str | None]) -> str | None:
     return None
 
 
+def rake_order(n: int, limit: int | None = None) -> list[int]:
+    """The inner states 1 .. n-1 of a motion cut into n steps, coarse to fine: middle, quarters, eighths, ...
+
+    Each level halves the intervals of the one before (VAMP's "rake" spreads its checks
+    the same way), so a collision anywhere along the motion is met after a few states.
+
+    Args:
+        n: Number of steps of the motion.
+        limit: Return at most this many states (the coarsest ones).
+
+    Returns:
+        Step indices k (state k/n), each once.
+    """
+    out: list[int] = []
+    intervals = [(0, n)]
+    while intervals and (limit is None or len(out) < limit):
+        finer = []
+        for lo, hi in intervals:
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            out.append(mid)
+            finer += [(lo, mid), (mid, hi)]
+        intervals = finer
+    return out if limit is None else out[:limit]
+
+
 @numba.njit(cache=True)
 def sweep_bound(P0: np.ndarray, P1: np.ndarray, radii: np.ndarray) -> float:
     """Upper bound of how far any point of any shape moved between poses P0 and P1 [scene unit].
 
-    A point at distance <= rho from a shape's centre moves by at most
-    |dt| + rho * |dR|_2, and |dR|_2 <= |dR|_F.
+    A point at distance <= rho from a shape's centre moves by at most |dt| + rho |R1 - R0|_2,
+    and for rotations |R1 - R0|_2 = 2 sin(theta / 2) = sqrt(3 - trace(R0^T R1)), theta the
+    angle of the relative rotation.
     """
     worst = 0.0
     for i in range(P0.shape[0]):
         dt = 0.0
-        dr = 0.0
+        trace = 0.0
         for a in range(3):
             dt += (P1[i, a, 3] - P0[i, a, 3]) ** 2
             for b in range(3):
-                dr += (P1[i, a, b] - P0[i, a, b]) ** 2
-        worst = max(worst, math.sqrt(dt) + radii[i] * math.sqrt(dr))
+                trace += P0[i, a, b] * P1[i, a, b]
+        worst = max(worst, math.sqrt(dt) + radii[i] * math.sqrt(max(3.0 - trace, 0.0)))
     return worst

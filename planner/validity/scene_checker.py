@@ -21,6 +21,13 @@ nothing happens in between:
   jump over an obstacle nor graze one between checked states. The displacement bound
   is taken between the poses of consecutive checked states: poses in between are
   assumed to stay within it, which holds to first order in the step.
+
+Order of the work on a motion: the states the walk will check are first raked, coarse to
+fine (:func:`planner.validity.rake_order`), each solved afresh from the start's solution:
+one found in the working mode and invalid there is a state the walk refuses too, so a
+colliding motion is refused after a few states. Then the walk runs from the start, with
+as many even steps as its first step's sweep asks (more than the operational step when
+links move fast), each halved where the rules above ask.
 """
 
 from __future__ import annotations
@@ -31,35 +38,46 @@ import numpy as np
 
 from kinematics import attached_poses
 
-from ..geometry import Clearance, CollisionWorld, RobotGeometry, derive_geometry, obstacle_shape
-from ..geometry.broadphase import capsule_segments, close_pairs, enclosure, obstacle_box
+from ..geometry import Clearance, RobotGeometry, derive_geometry
 from ..scene import Scene, rest_configuration
-from .motion import REFINE, bisect_walk, certify_step, sweep_bound
+from .collision import SceneCollision
+from .fused import LIMITS, FusedStates
+from .motion import RAKE, REFINE, bisect_walk, certify_step, rake_order, sweep_bound
 from .rejections import Rejections
 from .robot_checker import JointSolution, RobotChecker
-
-MAX_NARROW_PAIRS = 24
-"""Above this many close pairs, FCL's managers check the whole world instead of pair by pair."""
 
 
 class SceneChecker:
     """State and motion validity for the robots of a scene that move; the others are posed once.
 
-    Collisions: a compiled pre-check (:mod:`planner.geometry.broadphase`) encloses every shape in a
-    capsule and every obstacle in a box and certifies most free states without FCL;
-    FCL decides whenever an enclosure comes within ``margin`` of another.
+    Collisions (:class:`planner.validity.collision.SceneCollision`): by default every
+    primitive pair is decided in one compiled call (broad phase and exact narrow phase),
+    fcl only for meshes; ``collision="fcl"`` selects the previous path (an enclosure
+    pre-check, fcl's narrow phase on the pairs it cannot clear), the benchmarks' baseline;
+    ``precheck=False`` asks fcl alone, on the whole world (the reference of the tests).
 
     Clearance: a robot with a ``clearance`` (safety distance) c is valid only where its
     shapes stay at least c away from everything they are checked against; a pair of two
     robots keeps the larger of their clearances. With every clearance 0 (the default)
-    "too close" is "touching".
+    "too close" is "touching". Static pairs (base plates, robots at rest, obstacles) too
+    close or touching make every state invalid (:attr:`static_violation`,
+    :attr:`static_contacts`).
 
     Rejections: every state :meth:`is_valid` refuses and every motion :meth:`motion_problem`
     refuses is counted by reason in :attr:`rejections` (:mod:`planner.validity.rejections`).
+
+    Args:
+        scene: The scene.
+        moving: Names of the robots that move (default: those with a task).
+        sweep_step: Largest displacement of a link between checked states of a motion
+            [scene unit] (default: half the smallest link radius).
+        backend: "compiled" or "numpy": the kinematic checks' implementation.
+        precheck: False: fcl alone on the whole world (implies ``collision="fcl"``).
+        collision: "compiled" (default) or "fcl".
     """
 
     def __init__(self, scene: Scene, moving: list[str] | None = None, *, sweep_step: float | None = None,
-                 backend: str = "compiled", precheck: bool = True) -> None:
+                 backend: str = "compiled", precheck: bool = True, collision: str = "compiled") -> None:
         self.scene = scene
         self.backend = backend
         self.precheck = precheck
@@ -74,10 +92,9 @@ class SceneChecker:
         """Robot name -> its safety distance [scene unit]."""
         self.max_clearance = max(self.clearance_of.values(), default=0.0)
         self.geometry: dict[str, RobotGeometry] = {r.name: derive_geometry(r) for r in scene.robots}
-        shapes = [s.shape for g in self.geometry.values() for s in g.shapes]
-        obstacles = [(obstacle_shape(o), o.T_world_obstacle) for o in scene.obstacles]
-        allowed = [p for g in self.geometry.values() for p in g.allowed_pairs]
-        self.world = CollisionWorld(shapes, obstacles, allowed)
+        self.collision = SceneCollision(scene, self.geometry, self.moving, "fcl" if not precheck else collision,
+                                        precheck, self.clearance_of)
+        self.world = self.collision.world
         radii = [min(sh.shape.size[0] for sh in g.shapes if sh.shape.kind.name in ("CYLINDER", "CAPSULE", "SPHERE"))
                  for g in self.geometry.values()]
         self.sweep_step = sweep_step if sweep_step is not None else 0.5 * min(radii)
@@ -85,125 +102,51 @@ class SceneChecker:
         self._setup_posing()
         for r in scene.robots:  # the robots that do not move stay at their rest configuration
             self.pose_robot(r.name, self.checkers[r.name].x_ref if r in self.moving else rest_configuration(r))
-        self._setup_precheck(shapes, obstacles)
-        self.static_contacts = self._static_contacts()
+        self.collision.freeze()
+        self.static_violation = self.collision.static_violation
+        """A pair of shapes that never move (base plates, robots at rest, obstacles) nearer than its
+        clearance, (pair, distance, clearance), or None: when set, no state is valid."""
+        self.static_contacts = self.collision.static_contacts
+        """Touching pairs that no motion changes (a moving robot's base plate and an obstacle or a resting
+        robot): when any, no state is valid, as fcl sees it."""
+        self.rejections.names = self.collision.row_names
+        self.fused: FusedStates | None = None
+        """The one-call state check (:mod:`planner.validity.fused`): compiled kinematics and collisions only."""
+        self._row_views = {name: self.collision.P[rows] for name, rows in self._rows.items()}
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
         self.offsets_of = {r.name: (int(self.offsets[i]), int(self.offsets[i + 1])) for i, r in enumerate(self.moving)}
+        self._parts = [(r.name, self.checkers[r.name], slice(int(self.offsets[i]), int(self.offsets[i + 1])))
+                       for i, r in enumerate(self.moving)]  # the hot loop's lookups, done once
+        if backend == "compiled" and self.collision.compiled is not None and self.moving:
+            self.fused = FusedStates(self._parts, self._pose_args, {n: s.start for n, s in self._rows.items()},
+                                     self.collision.compiled.F, self.collision.compiled.I)
         self.n_checks = 0
         self.n_motion_checks = 0
-        self.n_fcl = 0
+        self.n_motion_states = 0
+        """States solved by motion checks (raked and walked, refinements included)."""
+
+    @property
+    def n_fcl(self) -> int:
+        """Collision queries that needed fcl."""
+        return self.collision.n_fcl
+
+    @property
+    def _P(self) -> np.ndarray:
+        """The robots' shape poses, (n_shapes, 4, 4)."""
+        return self.collision.P
 
     def _setup_posing(self) -> None:
         """Arrays for posing each robot's shapes with one compiled call."""
         self._pose_args = {}
-        start = 0
-        self._rows = {}
+        self._row_views: dict[str, np.ndarray] = {}  # views of the buffer, once it is final
+        self._rows = self.collision.rows
         for r in self.scene.robots:
             g = self.geometry[r.name]
             chain = self.checkers[r.name].chain
             link = np.array([chain.index[s.link] for s in g.shapes], dtype=np.int64)
             local = np.ascontiguousarray(np.array([s.T_link_shape for s in g.shapes]))
             self._pose_args[r.name] = (np.ascontiguousarray(r.T_world_base), float(r.scale), link, local)
-            self._rows[r.name] = slice(start, start + len(g.shapes))
-            start += len(g.shapes)
-        self._P = np.zeros((start, 4, 4))
-
-    def _setup_precheck(self, shapes, obstacles) -> None:
-        """Enclosures for the pre-check: capsules for moving links, boxes for everything static.
-
-        Static: obstacles, every base plate, every shape of a robot without a task.
-        """
-        moving_robots = {r.name for r in self.moving}
-        owner = {ls.shape.name: (r.name, ls.link) for r in self.scene.robots for ls in self.geometry[r.name].shapes}
-        base = {r.name: r.robot.mechanism.base for r in self.scene.robots}
-        index = {s.name: i for i, s in enumerate(shapes)}
-
-        def is_moving(name: str) -> bool:
-            robot, link = owner[name]
-            return robot in moving_robots and link != base[robot]
-
-        mov = [s for s in shapes if is_moving(s.name)]
-        enc = [enclosure(s) for s in shapes]
-        self._half = np.array([e.half for e in enc])
-        self._rad = np.array([e.radius for e in enc])
-        self._A = np.zeros((len(shapes), 3))
-        self._B = np.zeros((len(shapes), 3))
-        allowed = self.world.allowed_pairs
-        pairs = [(index[a.name], index[b.name]) for i, a in enumerate(mov) for b in mov[i + 1:]
-                 if frozenset((a.name, b.name)) not in allowed]
-        self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
-        boxes, box_names = [], []
-        for sh, T in obstacles:
-            boxes.append(obstacle_box(sh, np.asarray(T, dtype=float)))
-            box_names.append(sh.name)
-        for sh in shapes:
-            if not is_moving(sh.name):
-                boxes.append(obstacle_box(sh, self._P[index[sh.name]]))
-                box_names.append(sh.name)
-        self._box_R = np.array([b[0] for b in boxes]).reshape(-1, 3, 3)
-        self._box_c = np.array([b[1] for b in boxes]).reshape(-1, 3)
-        self._box_h = np.array([b[2] for b in boxes]).reshape(-1, 3)
-        self._shape_box = np.array([(index[a.name], k) for a in mov for k, bn in enumerate(box_names)
-                                    if frozenset((a.name, bn)) not in allowed], dtype=np.int64).reshape(-1, 2)
-        self.margin = max(1e-9, self.max_clearance)
-        # narrow phase: names and poses numbered like broadphase.close_pairs (shapes, then boxes)
-        self._narrow_names = [s.name for s in shapes] + box_names
-        n = len(shapes)
-        P_all = np.tile(np.eye(4), (n + len(boxes), 1, 1))
-        P_all[:n] = self._P
-        for k, bn in enumerate(box_names):
-            if bn in index:
-                P_all[n + k] = self._P[index[bn]]
-        self._P_all = P_all
-        self._P = P_all[:n]  # a view: posing writes into P_all
-        self._close = np.zeros((MAX_NARROW_PAIRS, 2), dtype=np.int64)
-        robot_of = {r.name: g for g, r in enumerate(self.moving)}
-        self._group = np.array([robot_of[owner[sh.name][0]] if is_moving(sh.name) else -1 for sh in shapes],
-                               dtype=np.int64)
-        self._box_rad = np.linalg.norm(self._box_h, axis=1) if len(boxes) else np.zeros(0)
-        self._balls = np.zeros((max(len(self.moving), 1), 4))
-        # the safety distance of each narrow-phase entry: its robot's, 0 for obstacles
-        self._required = [self.clearance_of[owner[nm][0]] if nm in owner else 0.0 for nm in self._narrow_names]
-        self._hit: tuple[int, int] | None = None
-        # per narrow-phase entry: the moving robot a refused state is counted under (None: static)
-        self._blame = [owner[nm][0] if nm in owner and is_moving(nm) else None for nm in self._narrow_names]
-        self.rejections.names = self._narrow_names
-        self.static_violation = self._static_clearance(len(shapes), obstacles, allowed)
-        """A pair of shapes that never move (base plates, robots at rest, obstacles) nearer than its
-        clearance, (pair, distance, clearance), or None: when set, no state is valid."""
-
-    def _static_clearance(self, n_shapes: int, obstacles, allowed) -> tuple[tuple[str, str], float, float] | None:
-        """The first pair of static shapes closer than its clearance (the broad phase never looks at them)."""
-        if self.max_clearance <= 0.0:
-            return None
-        obstacle_names = {sh.name for sh, _ in obstacles}
-        static = list(range(n_shapes, len(self._narrow_names)))
-        names, req = self._narrow_names, self._required
-        for a, i in enumerate(static):
-            for j in static[a + 1:]:
-                need = max(req[i], req[j])
-                pair = (names[i], names[j])
-                if need <= 0.0 or (pair[0] in obstacle_names and pair[1] in obstacle_names) \
-                        or frozenset(pair) in allowed:
-                    continue
-                d = self.world.pairs_min_distance([(i, j)], names, self._P_all)
-                if d < need:
-                    return pair, d, need
-        return None
-
-    def _static_contacts(self) -> list[tuple[str, str]]:
-        """Touching pairs that no motion changes: a moving robot's base plate and an obstacle or a resting robot.
-
-        The pre-check encloses only moving links, so it never looks at these pairs; FCL sees
-        them at every state. Found once here, they make every state invalid, as FCL would.
-        """
-        moving_links = {ls.shape.name for r in self.moving for ls in self.geometry[r.name].shapes
-                        if ls.link != r.robot.mechanism.base}
-        if not self.moving:
-            return []
-        pairs = self.world.contacts(groups=self._moving_names, max_pairs=100_000)
-        return [p for p in pairs if p[0] not in moving_links and p[1] not in moving_links]
 
     # -- helpers ------------------------------------------------------------------------------
     def split(self, x: np.ndarray) -> list[np.ndarray]:
@@ -221,9 +164,13 @@ class SceneChecker:
     def _pose_rows(self, name: str, x: np.ndarray) -> np.ndarray:
         """Pose robot ``name``'s shapes into the scene-wide pose buffer (no FCL); returns its rows."""
         T_wb, scale, link, local = self._pose_args[name]
-        rows = self._P[self._rows[name]]
+        rows = self._row_views[name] if self._row_views else self._P[self._rows[name]]
         attached_poses(self.checkers[name].chain.poses_into(x), T_wb, scale, link, local, rows)
         return rows
+
+    def place(self, name: str, poses: np.ndarray) -> None:
+        """Write robot ``name``'s shape poses (n_shapes, 4, 4) into the buffer (no FCL)."""
+        self._row_views[name][:] = poses
 
     def pose_robot(self, name: str, x: np.ndarray) -> np.ndarray:
         """Pose robot ``name``'s shapes in the buffer and in the collision world; returns the poses."""
@@ -231,76 +178,23 @@ class SceneChecker:
         self.world.set_group_poses(name, rows)
         return rows
 
-    def collides(self) -> bool:
-        """Collision verdict for the poses in the buffer: compiled broad phase, FCL narrow phase on close pairs.
-
-        "Collision" includes coming closer than the clearance. The pair found is left in
-        ``_hit`` (narrow-phase indices; None when the whole-world fallback answered).
-        """
-        if self.static_contacts:
-            self._hit = None
+    def collides(self, groups: list[str] | None = None) -> bool:
+        """Whether the poses in the buffer touch or come closer than a clearance (pairs of moving robots
+        ``groups``, default all); static refusals included."""
+        if self.static_violation is not None or self.static_contacts:
             return True
-        if self.precheck:
-            capsule_segments(self._P, self._half, self._A, self._B)
-            n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
-                            self._shape_box, self.margin, len(self._half), self._close, self._group, self._box_rad,
-                            self._balls)
-            if n == 0:
-                return False
-            if n <= MAX_NARROW_PAIRS:
-                self.n_fcl += 1
-                if self.max_clearance > 0.0:
-                    return self._too_close(n)
-                hit = self.world.colliding_pair(self._close[:n].tolist(), self._narrow_names, self._P_all)
-                if hit is None:
-                    return False
-                self._hit = hit
-                return True
-        self.n_fcl += 1
-        for r in self.moving:
-            self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
-        self._hit = None
-        if self.max_clearance > 0.0:  # conservative: the largest clearance for every pair
-            return self.world.clearance(groups=self._moving_names).distance < self.max_clearance
-        return self.world.in_collision(groups=self._moving_names)
+        return self.collision.touches(groups)
 
-    def _too_close(self, n: int) -> bool:
-        """Whether one of the ``n`` close pairs is nearer than its clearance (its two robots' larger one)."""
-        names, P, req = self._narrow_names, self._P_all, self._required
-        for i, j in self._close[:n].tolist():
-            need = max(req[i], req[j])
-            d = self.world.pairs_min_distance([(i, j)], names, P)
-            if d <= 0.0 or d < need:
-                self._hit = (i, j)
-                return True
-        return False
-
-    def clearance_bound(self) -> float:
+    def clearance_bound(self, groups: list[str] | None = None) -> float:
         """Lower bound of the moving shapes' clearance for the poses in the buffer, capped at ``clearance_cap``.
 
-        Pairs whose enclosures are farther apart than the cap count as the cap; FCL measures
-        the others exactly. 0 means contact. With safety distances, what is bounded is the
-        distance left beyond each pair's clearance (0: at or within it).
+        Pairs farther apart than the cap count as the cap; 0 means contact. With safety
+        distances, what is bounded is the distance left beyond each pair's clearance (0: at
+        or within it).
         """
-        capsule_segments(self._P, self._half, self._A, self._B)
-        n = close_pairs(self._A, self._B, self._rad, self._pairs, self._box_R, self._box_c, self._box_h,
-                        self._shape_box, self.clearance_cap + self.max_clearance, len(self._half), self._close,
-                        self._group, self._box_rad, self._balls)
-        if n == 0:
-            return self.clearance_cap
-        self.n_fcl += 1
-        if n <= MAX_NARROW_PAIRS:
-            if self.max_clearance > 0.0:  # the margin left beyond each pair's clearance
-                names, P, req = self._narrow_names, self._P_all, self._required
-                d = min(self.world.pairs_min_distance([(i, j)], names, P) - max(req[i], req[j])
-                        for i, j in self._close[:n].tolist())
-            else:
-                d = self.world.pairs_min_distance(self._close[:n].tolist(), self._narrow_names, self._P_all)
-        else:
-            for r in self.moving:
-                self.world.set_group_poses(r.name, self._P[self._rows[r.name]])
-            d = self.world.clearance(groups=self._moving_names).distance - self.max_clearance
-        return max(0.0, min(d, self.clearance_cap))
+        if self.static_violation is not None or self.static_contacts:
+            return 0.0
+        return self.collision.clearance(self.clearance_cap, groups)
 
     def solve_all(self, x: np.ndarray, guesses: list[np.ndarray] | None = None) -> list[JointSolution]:
         parts = self.split(x)
@@ -309,48 +203,82 @@ class SceneChecker:
 
     # -- states -------------------------------------------------------------------------------
     def is_valid(self, x: np.ndarray) -> bool:
-        """Validity of one state (the OMPL state validity callback); exact bool."""
+        """Validity of one state, the flat operational vector of the moving robots [scene unit, rad]; exact bool.
+
+        The OMPL state validity callback. A refused state is counted in :attr:`rejections`.
+        """
         self.n_checks += 1
         x = np.asarray(x, dtype=float)
-        if self.static_violation is not None:
-            a, b = self.static_violation[0]
-            self._hit = (self._narrow_names.index(a), self._narrow_names.index(b))
-            self._count_collision(x)
+        if self.static_violation is not None or self.static_contacts:
+            self.count_collision(x, self._static_pair())
             return False
-        for i, r in enumerate(self.moving):
-            q = self.checkers[r.name].solve_fast(np.ascontiguousarray(x[self.offsets[i]:self.offsets[i + 1]]))
+        if self.fused is not None:
+            return self._fused_verdict(x)
+        for name, rc, part in self._parts:
+            q = rc.solve_fast(np.ascontiguousarray(x[part]))
             if q is None:
                 return False
-            self._pose_rows(r.name, q)
-        if self.collides():
-            self._count_collision(x)
+            self._pose_rows(name, q)
+        if self.collision.touches():
+            self.count_collision(x, self.collision.hit())
             return False
         return True
 
-    def _count_collision(self, x: np.ndarray) -> None:
-        """Count a state refused by the collision check, under the moving robot of the pair found, and the pair."""
-        hit = self._hit
-        if hit is None:  # the whole-world fallback: ask FCL which pair (rare)
-            pairs = self.world.contacts(groups=self._moving_names, max_pairs=1)
-            names = self._narrow_names
+    def _fused_verdict(self, x: np.ndarray) -> bool:
+        """:meth:`is_valid` in one compiled call (:mod:`planner.validity.fused`), refusals counted as before."""
+        x = np.ascontiguousarray(x, dtype=float)
+        if self.fused.check(x):
+            return True
+        k, status = (int(v) for v in self.fused.out)
+        if k >= 0:  # a robot failed its kinematic checks
+            name, rc, part = self._parts[k]
+            reason = "limits" if status == LIMITS else rc.rejection_reason(status)
+            self.rejections.state(name, reason, x[part])
+            return False
+        if not self.collision.settle(status):
+            return True
+        self.count_collision(x, self.collision.hit())
+        return False
+
+    def _static_pair(self) -> tuple[int, int] | None:
+        """The rows of the static pair that refuses every state."""
+        pair = self.static_violation[0] if self.static_violation is not None else self.static_contacts[0]
+        names = self.collision.row_names
+        return names.index(pair[0]), names.index(pair[1])
+
+    def count_collision(self, x: np.ndarray, hit: tuple[int, int] | None, groups: list[str] | None = None,
+                        rejections: Rejections | None = None) -> None:
+        """Count a state refused by the collision check under the moving robot of the pair ``hit`` (rows), and
+        the pair; "clearance" when the pair does not touch. ``x``: the flat state, or the robot's part when
+        ``groups`` names one robot; ``rejections``: where to count (default :attr:`rejections`)."""
+        rejections = self.rejections if rejections is None else rejections
+        names = self.collision.row_names
+        if hit is None:  # the whole-world fallback: ask fcl which pair (rare)
+            pairs = self.collision.contacts(groups, max_pairs=1)
             hit = (names.index(pairs[0][0]), names.index(pairs[0][1])) if pairs else None
         reason = "collision"
-        if hit is not None and self.max_clearance > 0.0 and not self._touching(hit):
+        if hit is not None and self.max_clearance > 0.0 and not self.collision.touching(hit):
             reason = "clearance"
-        blame = self._blame
-        robot = (hit is not None and (blame[hit[0]] or blame[hit[1]])) or self._moving_names[0]
+        mover = self.collision.mover
+        robot = (hit is not None and (mover[hit[0]] or mover[hit[1]])) or (groups or self._moving_names)[0]
         key = (robot, reason)
-        states = self.rejections.states
+        states = rejections.states
         states[key] += 1
         if states[key] == 1:
-            a, b = self.offsets_of[robot]
-            self.rejections.examples[key] = np.array(x[a:b], dtype=float)
+            a, b = self.offsets_of[robot] if groups is None else (0, len(x))
+            rejections.examples[key] = np.array(x[a:b], dtype=float)
         if hit is not None:
-            self.rejections.index_pairs[hit] += 1
+            if rejections is self.rejections:
+                rejections.index_pairs[hit] += 1
+            else:
+                rejections.pair(names[hit[0]], names[hit[1]])
 
-    def _touching(self, pair: tuple[int, int]) -> bool:
-        """Whether the two shapes (narrow-phase indices), as posed in the buffer, touch (not only come close)."""
-        return self.world.pairs_min_distance([pair], self._narrow_names, self._P_all) <= 0.0
+    def is_valid_batch(self, X: np.ndarray) -> np.ndarray:
+        """Validity of each state, rows of ``X`` (n, n_op): the batched :meth:`is_valid`, (n,) bool."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.offsets[-1]:
+            raise ValueError(f"X must have shape (n, {self.offsets[-1]}) (one flat state per row), got {X.shape}")
+        return np.array([self.is_valid(x) for x in X], dtype=bool)
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
         """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
@@ -412,13 +340,24 @@ class SceneChecker:
         return max(self.clearance_of.get(nm.split("/", 1)[0], 0.0) if "/" in nm else 0.0 for nm in pair)
 
     # -- motions ------------------------------------------------------------------------------
+    def motion_valid(self, x0: np.ndarray, x1: np.ndarray) -> bool:
+        """Certified validity of the straight motion x0 -> x1 (the edge check of search and simplification)."""
+        return self.motion_problem(x0, x1) is None
+
     def check_motion(self, a: np.ndarray, b: np.ndarray, *, step: float | None = None) -> bool:
         """Certified validity of the straight segment a -> b (see the module docstring); exact bool."""
         return self.motion_problem(a, b, step=step) is None
 
     def motion_problem(self, a: np.ndarray, b: np.ndarray, *, step: float | None = None,
                        max_depth: int = 12) -> str | None:
-        """None when the segment a -> b is valid, else what is wrong and where (fraction of the segment)."""
+        """None when the segment a -> b is valid, else what is wrong and where (fraction of the segment).
+
+        The states the walk will check are first raked (:func:`rake_order`: middle,
+        quarters, eighths) with fresh solves from the start's solution: a state of the
+        working mode found in collision, out of its limits or near-singular there is one the
+        walk would refuse too, so the motion is refused at once. Then the walk runs, from
+        the start, with every rule of the module docstring.
+        """
         self.n_motion_checks += 1
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         start = self.solve_all(a)
@@ -426,12 +365,15 @@ class SceneChecker:
             if s.problem or not s.converged:
                 self.rejections.motion("state")
                 return f"at 0: {s.problem}"
+        n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
+        problem = self._rake(a, b, n, start)
+        if problem is not None:
+            return problem
         walk = _SegmentWalk(self, a, b, start, max_depth)
         if walk.d <= 0.0:
             self.rejections.motion("clearance" if self.max_clearance > 0.0 else "collision")
             return "at 0: collision" if self.max_clearance == 0.0 else "at 0: closer than the clearance"
-        n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
-        problem = bisect_walk(n, walk.step)
+        problem = bisect_walk(walk.steps(n), walk.step)
         if problem is not None:
             self.rejections.motion(walk.reason)
             return problem
@@ -441,6 +383,47 @@ class SceneChecker:
                 self.rejections.motion("branch_jump")
                 return f"{nm}: the solution continued along the segment differs from a fresh solve at its end"
         return None
+
+    def _rake(self, a: np.ndarray, b: np.ndarray, n: int, start: list[JointSolution]) -> str | None:
+        """Why a state k/n (0 < k < n, coarse to fine, at most RAKE of them) certainly fails, or None (counted)."""
+        guesses = [s.x for s in start]
+        for k in rake_order(n, RAKE):
+            self.n_motion_states += 1
+            t = k / n
+            x = a + t * (b - a)
+            for i, r in enumerate(self.moving):
+                part = np.ascontiguousarray(x[self.offsets[i]:self.offsets[i + 1]])
+                rc = self.checkers[r.name]
+                q, certain = rc.solve_verdict(part, guesses[i])
+                if q is None:
+                    if certain:
+                        self.rejections.motion("state")
+                        return f"at {t:.4f} of the segment: {r.name}: {rc.solve(part, guesses[i]).problem}"
+                    break  # not solved in the working mode from this guess: the walk will tell
+                self._pose_rows(r.name, q)
+            else:
+                if self.collides():
+                    reason, what = self.blocked()
+                    self.rejections.motion(reason)
+                    return f"at {t:.4f} of the segment: {what}"
+        return None
+
+    def blocked(self) -> tuple[str, str]:
+        """What touches (or comes within the clearance) at the buffer's poses, counted by pair: (the
+        :data:`~planner.validity.rejections.MOTION_REASONS` entry, the words for the message)."""
+        names = self._moving_names
+        pairs = self.collision.contacts(groups=names, max_pairs=1)  # fcl, posed from the buffer
+        reason = "collision"
+        if not pairs:
+            near = self.world.clearance(groups=names)
+            if near.pair is None:
+                return reason, "collision"
+            pairs = [near.pair]
+            if near.distance > 0.0:
+                reason = "clearance"
+        self.rejections.pair(*pairs[0], motion=True)
+        return reason, f"{'collision' if reason == 'collision' else 'closer than the clearance:'} " \
+                       f"{pairs[0][0]} - {pairs[0][1]}"
 
     def operational_step(self) -> float:
         """Initial spacing of checked states in the (scaled) operational space; bisection refines it."""
@@ -459,7 +442,11 @@ class SceneChecker:
 
 
 class _SegmentWalk:
-    """The last accepted state of a walk along a -> b (joints, signs, shape poses, clearance) and its step check."""
+    """The last accepted state of a walk along a -> b (joints, signs, shape poses, clearance) and its step check.
+
+    Each state is posed straight into the checker's buffer (where the clearance is
+    measured); the accepted state's poses are kept for the next sweep bound.
+    """
 
     def __init__(self, checker: SceneChecker, a: np.ndarray, b: np.ndarray, start: list[JointSolution],
                  max_depth: int) -> None:
@@ -467,21 +454,30 @@ class _SegmentWalk:
         self.names = checker._moving_names
         self.x = [s.x for s in start]
         self.signs = [s.det_signs for s in start]
-        self.poses = [checker.shape_poses(n, x) for n, x in zip(self.names, self.x, strict=True)]
-        self.d = self.clearance(self.poses)
+        self.poses = [checker._pose_rows(n, x).copy() for n, x in zip(self.names, self.x, strict=True)]
+        self.d = checker.clearance_bound()
         self.reason = "state"
         """Why the walk stopped (a :data:`~planner.validity.rejections.MOTION_REASONS` entry)."""
 
-    def clearance(self, poses: list[np.ndarray]) -> float:
-        """Clearance bound with the moving robots' shapes at ``poses`` (written into the checker's buffer)."""
+    def steps(self, n: int) -> int:
+        """How many even steps to start from: ``n``, or more when the first step would move a link by more
+        than the sweep step (every coarse step would then be halved, its solve wasted)."""
+        if n < 2:
+            return n
         c = self.checker
-        for nm, P in zip(self.names, poses, strict=True):
-            c._P[c._rows[nm]] = P
-        return c.clearance_bound()
+        sweep = 0.0
+        for i, name in enumerate(self.names):
+            x = self.a + (self.b - self.a) / n
+            q, _ = c.checkers[name].solve_step(np.ascontiguousarray(x[c.offsets[i]:c.offsets[i + 1]]), self.x[i])
+            if q is None:
+                return n
+            sweep = max(sweep, sweep_bound(self.poses[i], c.shape_poses(name, q), c.geometry[name].bounding_radii))
+        return n * max(1, min(math.ceil(sweep / c.sweep_step), 1 << 8))
 
     def step(self, t: float, depth: int) -> str | None:
         """Check the state at fraction ``t`` against the last accepted one (see :func:`bisect_walk`)."""
         c, names = self.checker, self.names
+        c.n_motion_states += 1
         x = self.a + t * (self.b - self.a)
         xs, signs = [], []
         for i, name in enumerate(names):
@@ -496,39 +492,24 @@ class _SegmentWalk:
                 return f"at {t:.4f} of the segment: {name}: det A or det B changes sign: a singularity is crossed"
             xs.append(q)
             signs.append(sg)
-        poses = [c.shape_poses(nm, q) for nm, q in zip(names, xs, strict=True)]
+        poses = [c._pose_rows(nm, q) for nm, q in zip(names, xs, strict=True)]  # views of the buffer
         sweeps = sorted((sweep_bound(p0, p1, c.geometry[nm].bounding_radii)
                          for p0, p1, nm in zip(self.poses, poses, names, strict=True)), reverse=True)
         # two robots may move towards each other: their relative motion is bounded by both sweeps
         sweep = sweeps[0] + (sweeps[1] if len(sweeps) > 1 else 0.0)
         if sweeps[0] > c.sweep_step and depth < self.max_depth:
             return REFINE
-        d = self.clearance(poses)
+        d = c.clearance_bound()
         if d <= 0.0:
-            return f"at {t:.4f} of the segment: {self.blocked(poses)}"
+            self.reason, what = c.blocked()
+            return f"at {t:.4f} of the segment: {what}"
         verdict = certify_step(sweep, self.d, d, depth, self.max_depth)
         if verdict is REFINE:
             return REFINE
         if verdict is not None:
             self.reason = "not_certified"
             return f"at {t:.4f} of the segment: {verdict}"
-        self.x, self.signs, self.poses, self.d = xs, signs, poses, d
+        for kept, P in zip(self.poses, poses, strict=True):
+            kept[:] = P
+        self.x, self.signs, self.d = xs, signs, d
         return None
-
-    def blocked(self, poses: list[np.ndarray]) -> str:
-        """What touches (or comes within the clearance) at ``poses``, counted by pair; the words for the message."""
-        c = self.checker
-        for nm, P in zip(self.names, poses, strict=True):
-            c.world.set_group_poses(nm, P)
-        pairs = c.world.contacts(groups=self.names, max_pairs=1)
-        self.reason = "collision"
-        if not pairs:
-            near = c.world.clearance(groups=self.names)
-            if near.pair is None:
-                return "collision"
-            pairs = [near.pair]
-            if near.distance > 0.0:
-                self.reason = "clearance"
-        c.rejections.pair(*pairs[0], motion=True)
-        return f"{'collision' if self.reason == 'collision' else 'closer than the clearance:'} " \
-               f"{pairs[0][0]} - {pairs[0][1]}"
