@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from planner import SceneChecker, load_scene, task_vector
-from planner.geometry.enclosures import segment_box_distance, segment_segment_distance
+from planner.geometry.enclosures import segment_box_distance
+from planner.geometry.narrowphase import segment_segment_distance
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 

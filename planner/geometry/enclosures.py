@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .narrowphase import segment_segment_distance
 from .shapes import ShapeKind
 
 _GOLDEN = 0.6180339887498949
@@ -69,44 +70,6 @@ def segment_box_distance(a, b, R, c, h):
     best = min(f1, f2, _point_box_distance(a, R, c, h), _point_box_distance(b, R, c, h))
     length = math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
     return best - 1e-12 * (1.0 + length)
-
-
-@numba.njit(cache=True)
-def segment_segment_distance(p1, q1, p2, q2):
-    """Distance between segments p1q1 and p2q2 (Ericson 5.1.9), without temporaries."""
-    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
-    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
-    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
-    a = d1x * d1x + d1y * d1y + d1z * d1z
-    e = d2x * d2x + d2y * d2y + d2z * d2z
-    f = d2x * rx + d2y * ry + d2z * rz
-    eps = 1e-18
-    if a <= eps and e <= eps:
-        s = 0.0
-        t = 0.0
-    elif a <= eps:
-        s = 0.0
-        t = min(max(f / e, 0.0), 1.0)
-    else:
-        c = d1x * rx + d1y * ry + d1z * rz
-        if e <= eps:
-            t = 0.0
-            s = min(max(-c / a, 0.0), 1.0)
-        else:
-            bb = d1x * d2x + d1y * d2y + d1z * d2z
-            den = a * e - bb * bb
-            s = min(max((bb * f - c * e) / den, 0.0), 1.0) if den > eps else 0.0
-            t = (bb * s + f) / e
-            if t < 0.0:
-                t = 0.0
-                s = min(max(-c / a, 0.0), 1.0)
-            elif t > 1.0:
-                t = 1.0
-                s = min(max((bb - c) / a, 0.0), 1.0)
-    dx = rx + d1x * s - d2x * t
-    dy = ry + d1y * s - d2y * t
-    dz = rz + d1z * s - d2z * t
-    return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 @numba.njit(cache=True)
