@@ -37,3 +37,10 @@ class PlanningError(PlannerError):
     planner, invalid bounds) and for OMPL failures, which are chained with ``from``.
     Not finding a path is not an error: ``plan`` returns a result with ``found=False``.
     """
+
+
+class StudyError(SceneError):
+    """A design study (its file, a parameter, a metric, the engine's cluster) is malformed or cannot run.
+
+    Like :class:`SceneError`, the message names the file and the key path when there are.
+    """

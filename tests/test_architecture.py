@@ -63,6 +63,8 @@ LIBRARY_HOMES = {
     "meshcat": ("planner.playback.meshcat_commands",),
     "matplotlib": ("planner.playback.plots",),
     "mujoco": ("planner.export.mujoco_check",),
+    "distributed": ("planner.studies.engine",),
+    "dask": ("planner.studies.engine",),
 }
 """Third-party libraries and the only modules that may import them."""
 

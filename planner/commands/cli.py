@@ -13,7 +13,7 @@ from kinematics import KinematicsError
 
 from ..exceptions import PlannerError
 
-COMMANDS = ("inspect", "move", "check", "show", "plan", "validate", "animate", "map", "export", "benchmark")
+COMMANDS = ("inspect", "move", "check", "show", "plan", "validate", "animate", "map", "export", "benchmark", "sweep")
 """Subcommands, each a module ``planner.commands.<name>`` with ``add_arguments`` and ``run``."""
 
 INTERNAL_ERROR = 3

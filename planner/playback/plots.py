@@ -146,3 +146,35 @@ def plot_measure_map(robot, axis_values: dict, xs: np.ndarray, ys: np.ndarray, f
     out = save_atomic(fig, path)
     plt.close(fig)
     return out
+
+
+def plot_pareto(x: np.ndarray, y: np.ndarray, front: np.ndarray, path: str | Path, *, x_label: str, y_label: str,
+                title: str, labels: list[str] | None = None) -> Path:
+    """Designs as points of two metrics, the Pareto front (``front``, (n,) bool) joined and labelled.
+
+    Args:
+        x, y: the two metrics of every design, (n,) (NaN: not measured, not drawn).
+        front: which designs are on the Pareto front.
+        path: the PNG to write (atomically).
+        x_label, y_label, title: the axes' names and the plot's title.
+        labels: a short name per design (its index), written beside front points.
+    """
+    plt = _figure()
+    x, y, front = np.asarray(x, dtype=float), np.asarray(y, dtype=float), np.asarray(front, dtype=bool)
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    shown = np.isfinite(x) & np.isfinite(y)
+    ax.scatter(x[shown & ~front], y[shown & ~front], s=14, color="#8fa3bf", label="design")
+    order = np.argsort(x[front])
+    ax.plot(x[front][order], y[front][order], "-o", color="#c0392b", markersize=5, label="Pareto front")
+    if labels is not None:
+        for i in np.nonzero(front)[0]:
+            ax.annotate(labels[i], (x[i], y[i]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    fig.tight_layout()
+    out = save_atomic(fig, path)
+    plt.close(fig)
+    return out

@@ -10,6 +10,7 @@ import difflib
 import hashlib
 import math
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +43,7 @@ from .model import (
     Task,
     View,
 )
+from .overrides import with_numbers
 from .placement import base_disc
 
 _SCENE_KEYS = {"name", "description", "length_unit", "angle_unit", "robots", "obstacles", "planning", "clearance",
@@ -63,8 +65,30 @@ _TASK_KEYS = {"frame", "start", "goal"}
 _PLANNING_KEYS = {"planner", "time", "seed", "mode", "simplify", "objective"}
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Read and validate a scene file."""
+def load_scene(path: str | Path, *, numbers: Mapping[str, float] | None = None,
+               robots: Mapping[str, Robot] | None = None) -> Scene:
+    """Read and validate a scene file.
+
+    Args:
+        path: the scene file.
+        numbers: numbers of the file replaced before it is validated, by key path
+            (:mod:`planner.scene.overrides`: ``{"obstacles.table.pose.translation[2]": 0.2}``);
+            the scene is validated as if the file said so.
+        robots: scene robot name -> a ready :class:`~kinematics.Robot` used instead of
+            loading that robot's ``model`` (a design of the same robot file with other
+            ``[parameters]``, from ``Robot.with_parameters``).
+    """
+    data, sha = read_scene_data(path)
+    if numbers:
+        try:
+            data = with_numbers(data, numbers)
+        except SceneError as e:
+            raise SceneError(e.detail, file=str(path)) from None
+    return scene_from_data(data, Path(path), sha, robots=robots)
+
+
+def read_scene_data(path: str | Path) -> tuple[dict[str, Any], str]:
+    """A scene file's TOML, parsed and bounded in structure (not yet validated), and the sha256 of its bytes."""
     path = Path(path)
     try:
         size = path.stat().st_size
@@ -84,7 +108,16 @@ def load_scene(path: str | Path) -> Scene:
     problem = structure_problem(data)
     if problem is not None:
         raise SceneError(problem[1], file=str(path), key=problem[0])
-    return _SceneReader(data, path, hashlib.sha256(raw).hexdigest()).scene()
+    return data, hashlib.sha256(raw).hexdigest()
+
+
+def scene_from_data(data: dict[str, Any], path: Path, sha: str, *,
+                    robots: Mapping[str, Robot] | None = None) -> Scene:
+    """Validate parsed scene data (read from ``path``, whose folder resolves robot and mesh files) into a Scene.
+
+    ``robots``: as in :func:`load_scene`.
+    """
+    return _SceneReader(data, path, sha, dict(robots or {})).scene()
 
 
 def resolve_model(text: str) -> str:
@@ -139,8 +172,9 @@ def _load_robot(path: Path) -> Robot:
 
 
 class _SceneReader:
-    def __init__(self, data: dict[str, Any], path: Path, sha: str) -> None:
+    def __init__(self, data: dict[str, Any], path: Path, sha: str, robots: dict[str, Robot] | None = None) -> None:
         self.d, self.path, self.sha = data, path, sha
+        self.given_robots = robots or {}
         self.angle = 1.0
 
     def fail(self, key: str, message: str) -> SceneError:
@@ -236,6 +270,10 @@ class _SceneReader:
             obstacles.append(self.obstacle(o, f"obstacles[{i}]"))
             if obstacles[-1].name in [x.name for x in obstacles[:-1]]:
                 raise self.fail(f"obstacles[{i}].name", f"duplicate obstacle name {obstacles[-1].name!r}")
+        unknown = sorted(set(self.given_robots) - {r.name for r in robots})
+        if unknown:
+            raise self.fail("robots", f"robots given for {unknown}, which the scene does not have; robots: "
+                            f"{', '.join(r.name for r in robots)}")
         self.check_bases_apart(robots)
         return Scene(
             name=self.string(d, "name", "", self.path.stem),
@@ -309,6 +347,12 @@ class _SceneReader:
         if not isinstance(name, str) or not name.isidentifier():
             raise self.fail(f"{key}.name", f"expected an identifier (letters, digits, _), got {name!r}")
         model, robot = self.model(t, key)
+        if name in self.given_robots:
+            given = self.given_robots[name]
+            if given.mechanism.source != robot.mechanism.source:
+                raise self.fail(f"{key}.model", f"the robot given for {name!r} was read from "
+                                f"{given.mechanism.source!r}, not from its model {robot.mechanism.source!r}")
+            robot = given
         scale = self.scale(t, key, model, robot, scene_unit)
         thresholds = self.thresholds(t, key)
         bounds = self.bounds(t, key, robot)

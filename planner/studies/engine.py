@@ -1,0 +1,204 @@
+"""Where a study's tasks run: Dask distributed (an in-process LocalCluster, or any cluster by address), or a loop.
+
+The only module importing ``distributed``. A task is a batch of items (designs, planning
+runs) given to one pure function; results come back as batches finish, with the address
+of the worker that ran them. A batch whose worker died is split and its items run one by
+one, so only the item that kills its worker is lost (reported through ``on_crash``).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from ..exceptions import StudyError
+
+IN_PROCESS = "in-process"
+"""The ``worker`` of results computed by :class:`LoopEngine`."""
+CONNECT_TIMEOUT = 8.0
+"""[s] how long a scheduler address may take to answer before the study stops with an error."""
+_ADDRESS = re.compile(r"^(tcp|tls|inproc|ws|wss|ucx)://[^\s/]+(:\d+)?/?$")
+
+OnResult = Callable[[int, list, str], None]
+"""``on_result(batch_index, results, worker)``: a batch's results, in its items' order."""
+OnCrash = Callable[[Any, str], Any]
+"""``on_crash(item, message)``: the result standing for an item whose worker died running it."""
+
+
+def _run_batch(fn: Callable[[Sequence], list], batch: Sequence) -> tuple[str, list]:
+    """On a worker: the batch's results and the worker's address."""
+    from distributed import get_worker
+
+    return get_worker().address, fn(batch)
+
+
+def _set_cache(directory: str) -> None:
+    """On a worker: the kernel cache directory (read by the kinematics at each topology's first use)."""
+    os.environ["PARAKIN_CACHE"] = directory
+
+
+class LoopEngine:
+    """Every batch in this process, one after another: the plain loop Dask is measured against."""
+
+    workers = 1
+    description = "a loop in this process"
+
+    def __enter__(self) -> LoopEngine:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+    def map_batches(self, fn: Callable[[Sequence], list], batches: Sequence[Sequence], on_result: OnResult,
+                    on_crash: OnCrash | None = None) -> None:
+        """Run ``fn`` on each batch in order; ``on_result`` after each."""
+        for i, batch in enumerate(batches):
+            on_result(i, fn(batch), IN_PROCESS)
+
+
+class DaskEngine:
+    """Dask distributed: an in-process LocalCluster (one worker process per core) or the cluster at ``scheduler``.
+
+    Args:
+        scheduler: ``tcp://HOST:PORT`` of a running ``dask scheduler``; None starts a LocalCluster.
+        workers: worker processes of the LocalCluster (default: one per core).
+        cache_dir: the kernel cache directory of every worker (``PARAKIN_CACHE``; on a
+            cluster, a directory of a filesystem the workers share).
+    """
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 cache_dir: str | None = None) -> None:
+        if scheduler is not None and not _ADDRESS.match(scheduler):
+            raise StudyError(f"--scheduler {scheduler!r}: expected a Dask scheduler address like tcp://HOST:PORT")
+        if workers is not None and not 1 <= workers <= 1024:
+            raise StudyError(f"--workers {workers}: expected a whole number in [1, 1024]")
+        self.scheduler, self.n_workers, self.cache_dir = scheduler, workers, cache_dir
+        self.cluster = self.client = None
+        self.workers = 0
+        self.description = ""
+
+    def __enter__(self) -> DaskEngine:
+        import dask
+        from distributed import Client, LocalCluster
+
+        if self.scheduler is not None:
+            try:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            except (OSError, TimeoutError) as e:
+                raise StudyError(f"the Dask scheduler at {self.scheduler} does not answer (waited "
+                                 f"{CONNECT_TIMEOUT:g} s): {e}; start one with `dask scheduler` and workers with "
+                                 f"`dask worker {self.scheduler}`") from None
+            self.description = f"the Dask cluster at {self.scheduler}"
+        else:
+            n = self.n_workers or os.cpu_count() or 1
+            env = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # one core per worker process
+            if self.cache_dir:
+                env["PARAKIN_CACHE"] = self.cache_dir
+            # a worker that dies fails its task at once: the batch is split, not retried as it was
+            with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=logging.ERROR, env=env)
+            self.client = Client(self.cluster, set_as_default=False)
+            self.description = f"a local Dask cluster of {n} worker process{'es' if n > 1 else ''}"
+        if self.cache_dir:
+            self.client.run(_set_cache, self.cache_dir)
+        self.workers = max(1, len(self.client.scheduler_info()["workers"]))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        self.client = self.cluster = None
+
+    def map_batches(self, fn: Callable[[Sequence], list], batches: Sequence[Sequence], on_result: OnResult,
+                    on_crash: OnCrash | None = None) -> None:
+        """Run ``fn`` on every batch on the cluster; ``on_result`` as each finishes (in completion order).
+
+        A batch whose worker died is run again item by item; an item that kills its
+        worker alone gets ``on_crash(item, message)`` as its result (re-raised without
+        ``on_crash``).
+        """
+        from distributed import as_completed
+        from distributed.client import FutureCancelledError
+
+        pending = {self.client.submit(_run_batch, fn, list(b), pure=False): (i, list(b), False)
+                   for i, b in enumerate(batches)}
+        parts: dict[int, dict[int, Any]] = {}
+        queue = as_completed(list(pending), loop=self.client.loop)
+        for future in queue:
+            index, batch, alone = pending.pop(future)
+            try:
+                worker, results = future.result()
+            except (FutureCancelledError, KeyboardInterrupt):
+                raise
+            except Exception as e:  # the worker died (KilledWorker) or the function raised
+                if not _worker_died(e):
+                    raise
+                if not alone:
+                    parts[index] = {}
+                    for j, item in enumerate(batch):
+                        f = self.client.submit(_run_batch, fn, [item], pure=False)
+                        pending[f] = (index, [item, j, len(batch)], True)
+                        queue.add(f)
+                    continue
+                if on_crash is None:
+                    raise
+                worker, results = "", [on_crash(batch[0], f"the worker running it died ({type(e).__name__}: {e})")]
+            self._deliver(index, batch, alone, worker, results, parts, on_result)
+
+    @staticmethod
+    def _deliver(index: int, batch: list, alone: bool, worker: str, results: list,
+                 parts: dict[int, dict[int, Any]], on_result: OnResult) -> None:
+        """Pass a batch's results on; a split batch once all its items are back."""
+        if not alone:
+            on_result(index, results, worker)
+            return
+        _, j, n = batch
+        if index not in parts:  # a batch of one item run alone from the start
+            on_result(index, results, worker)
+            return
+        parts[index][j] = (results[0], worker)
+        if len(parts[index]) == n:
+            done = parts.pop(index)
+            on_result(index, [done[k][0] for k in range(n)], ",".join(sorted({w for _, w in done.values() if w})))
+
+
+def _worker_died(e: BaseException) -> bool:
+    """Whether a task failed because its worker process died (not because the function raised)."""
+    from distributed import KilledWorker
+    from distributed.comm.core import CommClosedError
+
+    return isinstance(e, KilledWorker | CommClosedError)
+
+
+def map_items(engine: LoopEngine | DaskEngine, fn: Callable[[Any], Any], items: Sequence, *, batch: int = 1,
+              progress: Callable[[int, int, Any], None] | None = None) -> list:
+    """``[fn(x) for x in items]`` through ``engine``, ``batch`` items per task; ``progress(done, total, item)``."""
+    batches = [list(items[i:i + batch]) for i in range(0, len(items), batch)]
+    out: list = [None] * len(items)
+    done = [0]
+
+    def on_result(index: int, results: list, worker: str) -> None:
+        for j, r in enumerate(results):
+            out[index * batch + j] = r
+            done[0] += 1
+            if progress:
+                progress(done[0], len(items), items[index * batch + j])
+
+    engine.map_batches(_Each(fn), batches, on_result)
+    return out
+
+
+class _Each:
+    """``fn`` applied to each item of a batch (a picklable callable, unlike a closure)."""
+
+    def __init__(self, fn: Callable[[Any], Any]) -> None:
+        self.fn = fn
+
+    def __call__(self, batch: Sequence) -> list:
+        return [self.fn(x) for x in batch]

@@ -1,0 +1,85 @@
+"""What a study measures on one design's scene: workspace, singularity margins over it, planning reliability."""
+
+from __future__ import annotations
+
+import math
+import statistics
+
+import numpy as np
+
+from ..certify import plan_scene
+from ..scene import Scene
+from ..validity import SceneChecker
+from .study import PlanMetric, WorkspaceMetric
+
+
+def workspace_grid(scene: Scene, metric: WorkspaceMetric) -> tuple[np.ndarray, float]:
+    """The grid states over the robot's operational bounds, (n_states, n_op), and the box volume they stand for.
+
+    Points are cell centres (``low + (i + 1/2) (high - low) / n``; one point: the middle),
+    so every state stands for the same cell. The volume is the product of the ranges of
+    the length coordinates with more than one point, in the scene's unit (the robot's
+    ``scale`` applied) [scene unit^k].
+    """
+    sr = scene.robot(metric.robot)
+    m = sr.robot.model
+    axes, volume = [], 1.0
+    for label, i in zip(sr.operational_labels, m.operational, strict=True):
+        lo, hi = sr.bounds[label]
+        n = metric.resolution[label]
+        axes.append(lo + (np.arange(n) + 0.5) * (hi - lo) / n)
+        if n > 1 and m.variables[i].is_length:
+            volume *= (hi - lo) * sr.scale
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.stack([a.ravel() for a in mesh], axis=1), volume
+
+
+def valid_states(checker: SceneChecker, X: np.ndarray) -> np.ndarray:
+    """Validity of each row of ``X``, (n,) bool: the checker's batch API where it has one, else state by state."""
+    batch = getattr(checker, "is_valid_batch", None)
+    if batch is not None:
+        return np.asarray(batch(X), dtype=bool)
+    return np.array([checker.is_valid(x) for x in X], dtype=bool)
+
+
+def workspace_and_margins(scene: Scene, metric: WorkspaceMetric, margins: bool) -> dict[str, float | int | None]:
+    """The workspace metric (fraction valid, volume, states) and, with ``margins``, sigma min / median over it.
+
+    A grid state is valid as a planner state of this robot alone is: inverse kinematics
+    in the working mode, joint limits and cones, sigma of N, A, B at or above the robot's
+    thresholds, no collision with obstacles, the other robots (where they rest) or its
+    own links (:class:`~planner.validity.SceneChecker`). Margins are the scaled sigmas
+    at the valid states (None when no state is valid).
+    """
+    X, box = workspace_grid(scene, metric)
+    checker = SceneChecker(scene, moving=[metric.robot])
+    ok = valid_states(checker, X)
+    fraction = float(np.count_nonzero(ok)) / len(X)
+    row: dict[str, float | int | None] = {"workspace_fraction": fraction, "workspace_volume": fraction * box,
+                                          "workspace_states": len(X)}
+    if margins:
+        rc = checker.checkers[metric.robot]
+        sig = np.array([[rc.solve(x).sigma[k] for k in "NAB"] for x in X[ok]]).reshape(-1, 3)
+        for j, k in enumerate("NAB"):
+            found = sig.shape[0] > 0
+            row[f"sigma_{k}_min"] = float(np.min(sig[:, j])) if found else None
+            row[f"sigma_{k}_median"] = float(np.median(sig[:, j])) if found else None
+    return row
+
+
+def plan_reliability(scene: Scene, metric: PlanMetric) -> dict[str, float | int | None]:
+    """Success rate and median search time [s] of the scene's tasks over the metric's seeds.
+
+    Run k plans with seed ``metric.seed + k`` (:func:`planner.certify.plan_scene`: a path
+    counts only once the independent re-validation passed it). The median is over every
+    run, failed ones with the time they searched (0 when a start or goal was refused
+    before searching).
+    """
+    found, times = 0, []
+    for k in range(metric.seeds):
+        outcome = plan_scene(scene, planner=metric.planner, time_limit=metric.time, seed=metric.seed + k,
+                             simplify=metric.simplify)
+        found += bool(outcome.found)
+        times.append(outcome.result.planning_time if outcome.result is not None else 0.0)
+    median = statistics.median(times) if times else math.nan
+    return {"plan_success": found / metric.seeds, "plan_median_time": median, "plan_runs": metric.seeds}
