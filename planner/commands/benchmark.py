@@ -15,6 +15,7 @@ from importlib import metadata
 
 from ..export import ExportError, benchmark_log, log_text, run_benchmark, write_files_atomic
 from ..scene import load_scene
+from ..studies import DaskEngine
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -26,6 +27,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="seed of the first run (default: the scene's)")
     p.add_argument("--no-simplify", action="store_true", help="report the unsimplified paths")
     p.add_argument("--log", metavar="FILE", required=True, help="OMPL benchmark log to write")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster at tcp://HOST:PORT (default: a "
+                   "local cluster in this process, one worker per core)")
+    p.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--serial", action="store_true", help="no Dask: the runs one after another in this process")
 
 
 def _version() -> str:
@@ -45,8 +50,15 @@ def run(args: argparse.Namespace) -> int:
     def progress(done: int, total: int, spec) -> None:
         print(f"run {done}/{total}: {spec.planner} seed {spec.seed}", file=sys.stderr, flush=True)
 
-    result = run_benchmark(scene, planners, args.runs, time_limit=args.time, seed=args.seed,
-                           simplify=False if args.no_simplify else None, progress=progress)
+    if args.serial and (args.scheduler or args.workers):
+        raise ExportError("--serial runs in this process: it takes neither --scheduler nor --workers")
+    options = {"time_limit": args.time, "seed": args.seed, "simplify": False if args.no_simplify else None,
+               "progress": progress}
+    if args.serial:
+        result = run_benchmark(scene, planners, args.runs, **options)
+    else:
+        with DaskEngine(args.scheduler, args.workers) as engine:
+            result = run_benchmark(scene, planners, args.runs, engine=engine, **options)
     (path,) = write_files_atomic({args.log: log_text(benchmark_log(result, _version()))})
     print(f"{'planner':12s} {'solved':>8s} {'revalidated':>12s} {'median time [s]':>16s}")
     for planner, rows in result.rows.items():

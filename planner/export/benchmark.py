@@ -2,9 +2,10 @@
 
 Each run plans the scene with :func:`planner.certify.plan_scene` (search, simplification,
 independent re-validation) and measures OMPL's standard run properties where parakin has
-them, plus its own. The runs are mapped by an *engine*, ``engine(run, specs) -> rows``: the
-default runs them one after another in this process; a parallel engine (Dask) can map the
-same pure function over the same specs, since each run depends only on its scene and spec.
+them, plus its own. Without an engine the runs go one after another in this process, on the Scene given; with
+one of :mod:`planner.studies` (a Dask cluster, local or by address, or its plain loop) the
+same pure function is mapped over the specs where the engine runs them, each run reading
+the scene from its file (checked against the Scene's sha256) in a process that keeps it.
 
 Run properties (OMPL's names; "reported path" is the path after simplification when it is on):
 
@@ -26,6 +27,7 @@ Run properties (OMPL's names; "reported path" is the path after simplification w
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import platform
@@ -34,14 +36,16 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import datetime
+from pathlib import Path
 
 from ..certify import plan_scene
-from ..scene import Scene
+from ..scene import Scene, load_scene
+from ..studies import DaskEngine, LoopEngine, map_items
 from .files import ExportError
 from .ompl_log import PLANNER_STATUSES, BenchmarkLog
 
 __all__ = ["RUN_PROPERTIES", "BenchmarkResult", "RunSpec", "benchmark_log", "benchmark_run", "in_process",
-           "run_benchmark"]
+           "run_benchmark", "scene_file_run"]
 
 RUN_PROPERTIES: tuple[tuple[str, str], ...] = (
     ("time", "REAL"), ("memory", "REAL"), ("status", "ENUM"), ("solved", "BOOLEAN"),
@@ -119,12 +123,31 @@ def benchmark_run(scene: Scene, spec: RunSpec) -> dict[str, object]:
     return row
 
 
-Engine = Callable[[Callable[[RunSpec], dict], Sequence[RunSpec]], list[dict]]
+_SCENES: dict[tuple[str, str], Scene] = {}
+"""(scene file, sha256) -> the scene, read once per process (a worker keeps it across runs)."""
 
 
-def in_process(run: Callable[[RunSpec], dict], specs: Sequence[RunSpec]) -> list[dict]:
-    """The default engine: the runs one after another in this process."""
-    return [run(spec) for spec in specs]
+def scene_file_run(path: str, sha256: str, spec: RunSpec) -> dict[str, object]:
+    """:func:`benchmark_run` on the scene of file ``path``, which must still have content ``sha256`` (where it runs)."""
+    key = (path, sha256)
+    if key not in _SCENES:
+        scene = load_scene(path)
+        if scene.sha256 != sha256:
+            raise ExportError(f"{path}: the scene file changed while it was benchmarked (sha256 {scene.sha256}, "
+                              f"{sha256} when the benchmark started)")
+        _SCENES[key] = scene
+    return benchmark_run(_SCENES[key], spec)
+
+
+def in_process(run: Callable[[RunSpec], dict], specs: Sequence[RunSpec],
+               progress: Callable[[int, int, RunSpec], None] | None = None) -> list[dict]:
+    """The runs one after another in this process (no engine)."""
+    rows = []
+    for spec in specs:
+        rows.append(run(spec))
+        if progress:
+            progress(len(rows), len(specs), spec)
+    return rows
 
 
 @dataclass(frozen=True)
@@ -146,9 +169,14 @@ class BenchmarkResult:
 
 
 def run_benchmark(scene: Scene, planners: Sequence[str], runs: int, *, time_limit: float | None = None,
-                  seed: int | None = None, simplify: bool | None = None, engine: Engine = in_process,
+                  seed: int | None = None, simplify: bool | None = None,
+                  engine: LoopEngine | DaskEngine | None = None,
                   progress: Callable[[int, int, RunSpec], None] | None = None) -> BenchmarkResult:
-    """Run every planner ``runs`` times on ``scene``, run k with seed ``seed + k`` (default: the scene's seed)."""
+    """Run every planner ``runs`` times on ``scene``, run k with seed ``seed + k`` (default: the scene's seed).
+
+    ``engine``: an entered engine of :mod:`planner.studies` (the runs read the scene from its
+    file there, one run per task); None runs them here on ``scene`` itself.
+    """
     if not planners:
         raise ExportError("benchmark: give at least one planner")
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
@@ -162,16 +190,13 @@ def run_benchmark(scene: Scene, planners: Sequence[str], runs: int, *, time_limi
     specs = tuple(RunSpec(p, seed + k, float(limit), simplify) for p in planners for k in range(runs))
     started = datetime.now().strftime("%Y-%m-%d %H:%M:%S")
     t0 = time.perf_counter()
-    done = [0]
-
-    def run(spec: RunSpec) -> dict:
-        row = benchmark_run(scene, spec)
-        done[0] += 1
-        if progress:
-            progress(done[0], len(specs), spec)
-        return row
-
-    rows = engine(run, specs)
+    if engine is None:
+        rows = in_process(functools.partial(benchmark_run, scene), specs, progress)
+    elif scene.path is None:
+        raise ExportError("benchmark: an engine's workers read the scene from its file; this scene has none")
+    else:
+        run = functools.partial(scene_file_run, str(Path(scene.path).resolve()), scene.sha256)
+        rows = map_items(engine, run, specs, progress=progress)
     by_planner: dict[str, list[dict]] = {p: [] for p in planners}
     for spec, row in zip(specs, rows, strict=True):
         by_planner[spec.planner].append(row)
