@@ -18,12 +18,13 @@ from ..exceptions import StudyError
 
 IN_PROCESS = "in-process"
 """The ``worker`` of results computed by :class:`LoopEngine`."""
-CONNECT_TIMEOUT = 8.0
+CONNECT_TIMEOUT = 5.0
 """[s] how long a scheduler address may take to answer before the study stops with an error."""
 _ADDRESS = re.compile(r"^(tcp|tls|inproc|ws|wss|ucx)://[^\s/]+(:\d+)?/?$")
 
-OnResult = Callable[[int, list, str], None]
-"""``on_result(batch_index, results, worker)``: a batch's results, in its items' order."""
+OnResult = Callable[[int, list, list[str]], None]
+"""``on_result(batch_index, results, workers)``: a batch's results in its items' order, and who computed each
+(a worker's address, :data:`IN_PROCESS`, or "" for the result of ``on_crash``)."""
 OnCrash = Callable[[Any, str], Any]
 """``on_crash(item, message)``: the result standing for an item whose worker died running it."""
 
@@ -56,7 +57,8 @@ class LoopEngine:
                     on_crash: OnCrash | None = None) -> None:
         """Run ``fn`` on each batch in order; ``on_result`` after each."""
         for i, batch in enumerate(batches):
-            on_result(i, fn(batch), IN_PROCESS)
+            results = fn(batch)
+            on_result(i, results, [IN_PROCESS] * len(results))
 
 
 class DaskEngine:
@@ -119,53 +121,93 @@ class DaskEngine:
                     on_crash: OnCrash | None = None) -> None:
         """Run ``fn`` on every batch on the cluster; ``on_result`` as each finishes (in completion order).
 
-        A batch whose worker died is run again item by item; an item that kills its
-        worker alone gets ``on_crash(item, message)`` as its result (re-raised without
-        ``on_crash``).
+        A batch whose worker died is split: its items run alone, one at a time (so that no
+        other task shares the death of a worker), each given :data:`ALONE_ATTEMPTS` tries;
+        an item that kills its worker every time gets ``on_crash(item, message)`` as its
+        result (the error is raised without ``on_crash``).
         """
         from distributed import as_completed
-        from distributed.client import FutureCancelledError
 
-        pending = {self.client.submit(_run_batch, fn, list(b), pure=False): (i, list(b), False)
-                   for i, b in enumerate(batches)}
-        parts: dict[int, dict[int, Any]] = {}
-        queue = as_completed(list(pending), loop=self.client.loop)
-        for future in queue:
-            index, batch, alone = pending.pop(future)
-            try:
-                worker, results = future.result()
-            except (FutureCancelledError, KeyboardInterrupt):
+        run = _Run(self.client, fn, on_result, on_crash)
+        for i, b in enumerate(batches):
+            run.submit(i, list(b))
+        run.queue = as_completed(list(run.pending), loop=self.client.loop)
+        for future in run.queue:
+            run.finished(future)
+
+
+ALONE_ATTEMPTS = 2
+"""Tries of an item run alone after its batch's worker died, before it counts as what kills workers."""
+
+
+class _Run:
+    """The futures of one :meth:`DaskEngine.map_batches` call: batches, and the items of split batches."""
+
+    def __init__(self, client, fn, on_result: OnResult, on_crash: OnCrash | None) -> None:
+        self.client, self.fn, self.on_result, self.on_crash = client, fn, on_result, on_crash
+        self.pending: dict = {}
+        """future -> (batch index, batch) or (batch index, item, position, batch length, attempt)."""
+        self.alone: list[tuple] = []
+        """Items of split batches waiting to run alone: (batch index, item, position, batch length, attempt)."""
+        self.parts: dict[int, dict[int, tuple[Any, str]]] = {}
+        self.queue = None
+        self.alone_running = False
+
+    def submit(self, index: int, batch: list) -> None:
+        f = self.client.submit(_run_batch, self.fn, batch, pure=False)
+        self.pending[f] = (index, batch)
+        if self.queue is not None:
+            self.queue.add(f)
+
+    def submit_alone(self) -> None:
+        if self.alone_running or not self.alone:
+            return
+        entry = self.alone.pop(0)
+        f = self.client.submit(_run_batch, self.fn, [entry[1]], pure=False)
+        self.pending[f] = entry
+        self.queue.add(f)
+        self.alone_running = True
+
+    def finished(self, future) -> None:
+        entry = self.pending.pop(future)
+        try:
+            worker, results = future.result()
+        except Exception as e:  # the worker died (KilledWorker), or the function raised: re-raised
+            if not _worker_died(e):
                 raise
-            except Exception as e:  # the worker died (KilledWorker) or the function raised
-                if not _worker_died(e):
-                    raise
-                if not alone:
-                    parts[index] = {}
-                    for j, item in enumerate(batch):
-                        f = self.client.submit(_run_batch, fn, [item], pure=False)
-                        pending[f] = (index, [item, j, len(batch)], True)
-                        queue.add(f)
-                    continue
-                if on_crash is None:
-                    raise
-                worker, results = "", [on_crash(batch[0], f"the worker running it died ({type(e).__name__}: {e})")]
-            self._deliver(index, batch, alone, worker, results, parts, on_result)
+            self.died(entry, e)
+            return
+        if len(entry) == 2:
+            self.on_result(entry[0], results, [worker] * len(results))
+        else:
+            self.alone_running = False
+            self.part(entry, results[0], worker)
+        self.submit_alone()
 
-    @staticmethod
-    def _deliver(index: int, batch: list, alone: bool, worker: str, results: list,
-                 parts: dict[int, dict[int, Any]], on_result: OnResult) -> None:
-        """Pass a batch's results on; a split batch once all its items are back."""
-        if not alone:
-            on_result(index, results, worker)
-            return
-        _, j, n = batch
-        if index not in parts:  # a batch of one item run alone from the start
-            on_result(index, results, worker)
-            return
-        parts[index][j] = (results[0], worker)
-        if len(parts[index]) == n:
-            done = parts.pop(index)
-            on_result(index, [done[k][0] for k in range(n)], ",".join(sorted({w for _, w in done.values() if w})))
+    def died(self, entry: tuple, e: BaseException) -> None:
+        """A task's worker died: split its batch, try its item again, or give up on the item."""
+        if len(entry) == 2:
+            index, batch = entry
+            self.parts[index] = {}
+            self.alone.extend((index, item, j, len(batch), 1) for j, item in enumerate(batch))
+        else:
+            self.alone_running = False
+            index, item, j, n, attempt = entry
+            if attempt < ALONE_ATTEMPTS:
+                self.alone.insert(0, (index, item, j, n, attempt + 1))
+            elif self.on_crash is None:
+                raise e
+            else:
+                self.part(entry, self.on_crash(item, f"the worker running it died ({type(e).__name__}: {e})"), "")
+        self.submit_alone()
+
+    def part(self, entry: tuple, result: Any, worker: str) -> None:
+        """One item of a split batch is back; the batch goes on once all its items are."""
+        index, _, j, n, _ = entry
+        self.parts[index][j] = (result, worker)
+        if len(self.parts[index]) == n:
+            done = self.parts.pop(index)
+            self.on_result(index, [done[k][0] for k in range(n)], [done[k][1] for k in range(n)])
 
 
 def _worker_died(e: BaseException) -> bool:
@@ -183,7 +225,7 @@ def map_items(engine: LoopEngine | DaskEngine, fn: Callable[[Any], Any], items: 
     out: list = [None] * len(items)
     done = [0]
 
-    def on_result(index: int, results: list, worker: str) -> None:
+    def on_result(index: int, results: list, workers: list[str]) -> None:
         for j, r in enumerate(results):
             out[index * batch + j] = r
             done[0] += 1

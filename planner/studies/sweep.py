@@ -101,10 +101,9 @@ def run_study(study: Study, out_dir: str | Path, engine: LoopEngine | DaskEngine
     batches = [todo[i:i + size] for i in range(0, len(todo), size)]
     done = [0]
 
-    def on_result(index: int, rows: list, worker: str) -> None:
-        for row in rows:
-            row.setdefault("worker", worker)
-            row["worker"] = row["worker"] or worker
+    def on_result(index: int, rows: list, workers: list[str]) -> None:
+        for row, worker in zip(rows, workers, strict=True):
+            row["worker"] = worker
         table.add(rows)
         table.write()
         done[0] += len(rows)

@@ -1,0 +1,412 @@
+"""Design studies: study files, design sets, metrics, results.csv and resume, the Dask engine, `parakin sweep`."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.commands.cli import main
+from planner.exceptions import StudyError
+from planner.studies import (
+    TIMING_COLUMNS,
+    DaskEngine,
+    LoopEngine,
+    design_key,
+    designs,
+    evaluate_design,
+    load_study,
+    pareto_front,
+    run_study,
+    workspace_grid,
+)
+from planner.studies.evaluate import nominal_scene
+
+REPO = Path(__file__).resolve().parents[1]
+PARAKIN = [sys.executable, "-m", "planner"]
+DASK = Path(sys.executable).with_name("dask")
+
+ROBOT = """
+[robot]
+name = "tripod"
+model = "3sps-paper"
+thresholds = { N = 0.05, A = 0.05, B = 0.05 }
+bounds = { "platform.x" = [-10, 50], "platform.y" = [-10, 60], "platform.z" = [5, 60] }
+[robot.task]
+start = { "platform.x" = 14, "platform.y" = 25, "platform.z" = 20 }
+goal = { "platform.x" = 25, "platform.y" = 30, "platform.z" = 45 }
+"""
+
+METRICS = """
+[metrics.workspace]
+resolution = 5
+[metrics.margins]
+[metrics.plan]
+seeds = 2
+time = 5.0
+"""
+
+
+def study_text(samples: int = 6, *, parameters: str | None = None, metrics: str = METRICS, design: str | None = None,
+               head: str = ROBOT) -> str:
+    """A small study of the paper's 3-SPS alone: side and stroke varied, random designs."""
+    parameters = parameters if parameters is not None else """
+[[parameters]]
+name = "side"
+robot = "tripod"
+parameter = "side"
+range = [40.0, 60.0]
+[[parameters]]
+name = "stroke_max"
+robot = "tripod"
+parameter = "stroke_max"
+range = [60.0, 90.0]
+"""
+    design = design if design is not None else f'[design]\nmethod = "random"\nsamples = {samples}\nseed = 3\n'
+    return f'name = "tiny"\n{head}\n{design}\n{parameters}\n{metrics}'
+
+
+def write_study(tmp_path: Path, text: str, name: str = "study.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def steady(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+    """The rows without the columns that depend on the machine and the moment."""
+    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
+
+
+# --------------------------------------------------------------------------- study files and design sets
+
+
+def test_designs_are_reproducible_and_keyed(tmp_path):
+    """A seeded design set is the same every time, inside the ranges; each design's key hashes its values."""
+    study = load_study(write_study(tmp_path, study_text(8)))
+    a, b = designs(study), designs(study)
+    assert [d.values for d in a] == [d.values for d in b]
+    assert all(40.0 <= d.values["side"] <= 60.0 and 60.0 <= d.values["stroke_max"] <= 90.0 for d in a)
+    assert len({d.key for d in a}) == 8
+    assert a[0].key == design_key(dict(a[0].values))
+    assert design_key({"side": 50.0, "stroke_max": 70.0}) != design_key({"side": 50.0, "stroke_max": 70.0000001})
+
+
+def test_grid_covers_both_ends_and_sobol_is_seeded(tmp_path):
+    """A grid of levels 3 x 2 has its 6 designs with both ends of every range; Sobol' sets follow their seed."""
+    grid = load_study(write_study(tmp_path, study_text(design='[design]\nmethod = "grid"\nlevels = 3\n').replace(
+        'range = [60.0, 90.0]', 'range = [60.0, 90.0]\nlevels = 2')))
+    values = [(d.values["side"], d.values["stroke_max"]) for d in designs(grid)]
+    assert values == [(40.0, 60.0), (40.0, 90.0), (50.0, 60.0), (50.0, 90.0), (60.0, 60.0), (60.0, 90.0)]
+    sobol = [load_study(write_study(tmp_path, study_text(design=f'[design]\nmethod = "sobol"\nsamples = 4\n'
+                                                             f'seed = {s}\n'), f"s{s}.toml")) for s in (1, 1, 2)]
+    sets = [[tuple(d.values.values()) for d in designs(s)] for s in sobol]
+    assert sets[0] == sets[1] and sets[0] != sets[2]
+
+
+BAD_INPUTS = [
+    (lambda t: t.replace('parameter = "side"', 'parameter = "sidd"'),
+     r"parameters\[0\]\.parameter: unknown parameter 'sidd' of robot 'tripod' .*its \[parameters\]: cone, hx, hy"),
+    (lambda t: t.replace("[metrics.margins]", "[metrics.speed]"),
+     r"metrics\.speed: unknown key 'speed'; accepted here: margins, plan, workspace"),
+    (lambda t: t.replace("range = [40.0, 60.0]", "range = [60.0, 40.0]"),
+     r"parameters\[0\]\.range: empty or inverted range \[60, 40\]: expected low < high"),
+    (lambda t: t.replace("range = [40.0, 60.0]", "range = [50.0, 50.0]"),
+     r"parameters\[0\]\.range: empty or inverted range \[50, 50\]"),
+    (lambda t: t.replace('robot = "tripod"\nparameter = "side"', 'key = "robots.tripod.base.translaton[0]"'),
+     r"parameters\[0\]\.key: key path 'robots\.tripod\.base\.translaton\[0\]'"),
+    (lambda t: t.replace('robot = "tripod"\nparameter = "side"', 'robot = "tripod_z"\nparameter = "side"'),
+     r"parameters\[0\]\.robot: no robot 'tripod_z' in the scene; robots: tripod"),
+    (lambda t: t.replace('method = "random"', 'method = "latin"'),
+     r"design\.method: unknown design set 'latin'; accepted: grid, random, sobol"),
+    (lambda t: t.replace("[pareto]", "") + '\n[pareto]\nx = "workspace_fraction"\ny = "speed"\n',
+     r"pareto\.y: unknown metric column 'speed'; the study's metrics give: workspace_fraction"),
+    (lambda t: t.replace("[metrics.workspace]\nresolution = 5\n", ""),
+     r"metrics\.margins: margins are measured over the valid states of the workspace grid"),
+]
+
+
+@pytest.mark.parametrize(("edit", "message"), BAD_INPUTS)
+def test_bad_study_files_are_refused_with_their_place(tmp_path, edit, message):
+    """Unknown parameters, metrics, design sets or columns and empty ranges are errors naming the file and key."""
+    path = write_study(tmp_path, edit(study_text()))
+    with pytest.raises(StudyError, match=message) as info:
+        load_study(path)
+    assert info.value.file == str(path)
+
+
+def test_a_huge_grid_needs_yes(tmp_path, capsys):
+    """A grid of more than 10^6 designs is refused without --yes (exit 2, saying how many); with it, accepted."""
+    text = study_text(design='[design]\nmethod = "grid"\nlevels = 1001\n')
+    path = write_study(tmp_path, text)
+    with pytest.raises(StudyError, match=r"a grid of 1002001 designs \(1001 x 1001\) is more than 1000000: pass "
+                                         r"--yes"):
+        load_study(path)
+    assert load_study(path, yes=True).design_count() == 1002001
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--serial"]) == 2
+    assert "pass --yes" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- metrics
+
+
+def test_workspace_grid_is_cell_centres_and_its_volume_the_box():
+    """Grid states are cell centres of the bounds; the volume is the box of the gridded length coordinates."""
+    from planner.scene import robot_scene
+    from planner.studies import WorkspaceMetric
+
+    scene = robot_scene("3sps-paper")
+    sr = scene.robots[0]
+    bounded = type(sr)(**{**sr.__dict__, "bounds": {"platform.x": (0.0, 10.0), "platform.y": (0.0, 20.0),
+                                                     "platform.z": (10.0, 40.0)}})
+    scene = type(scene)(**{**scene.__dict__, "robots": (bounded,)})
+    X, volume = workspace_grid(scene, WorkspaceMetric(sr.name, {"platform.x": 2, "platform.y": 1, "platform.z": 3}))
+    assert X.shape == (6, 3)
+    assert sorted(set(X[:, 0])) == [2.5, 7.5] and set(X[:, 1]) == {10.0} and sorted(set(X[:, 2])) == [15, 25, 35]
+    assert volume == 10.0 * 30.0  # y has one point: a slice, not part of the volume
+
+
+def test_an_obstacle_moved_into_the_workspace_removes_exactly_its_states(tmp_path):
+    """A box moved over part of the grid by a scene parameter makes the states it covers invalid, and only those."""
+    scene_file = tmp_path / "cell.toml"
+    scene_file.write_text("""length_unit = "unit"
+[[robots]]
+name = "tripod"
+model = "3sps-paper"
+thresholds = { N = 0.05, A = 0.05, B = 0.05 }
+bounds = { "platform.x" = [5, 25], "platform.y" = [15, 35], "platform.z" = [30, 50] }
+[[obstacles]]
+name = "block"
+shape = "box"
+size = [100, 100, 4]
+pose = { translation = [0, 0, 200] }
+""", encoding="utf-8")
+    parameters = '[[parameters]]\nname = "block_z"\nkey = "obstacles.block.pose.translation[2]"\nrange = [0, 300]\n'
+    text = study_text(head=f'scene = "{scene_file.name}"', parameters=parameters,
+                      design='[design]\nmethod = "grid"\nlevels = 2\n',
+                      metrics='[metrics.workspace]\nresolution = 4\n[metrics.margins]\n')
+    study = load_study(write_study(tmp_path, text))
+    far, near = designs(study)[1], designs(study)[0]  # block at z = 300 (out of reach), then at z = 0 (on the base)
+    rows = {d.values["block_z"]: evaluate_design(study, d) for d in (far, near)}
+    assert rows[300.0]["status"] == "ok" and rows[300.0]["workspace_fraction"] > 0.5
+    assert rows[0.0]["status"] == "ok" and rows[0.0]["workspace_fraction"] == 0.0  # the legs stand in the block
+    assert rows[0.0]["sigma_A_min"] is None  # no valid state, no margin
+    # the margins are those of the valid states, measured independently by the reference singularity report
+    scene = nominal_scene(study)
+    X, _ = workspace_grid(scene, study.workspace)
+    robot = scene.robots[0].robot
+    sigmas = []
+    from planner.validity import SceneChecker
+
+    checker = SceneChecker(scene, moving=["tripod"])
+    for x in X:
+        if checker.is_valid(x):
+            sol = robot.inverse_kinematics(x)
+            sigmas.append(robot.singularity_report(sol.x).measures["A"].sigma)
+    assert len(sigmas) == round(rows[300.0]["workspace_fraction"] * len(X))
+    assert rows[300.0]["sigma_A_min"] == pytest.approx(min(sigmas), rel=1e-6)
+    assert rows[300.0]["sigma_A_median"] == pytest.approx(float(np.median(sigmas)), rel=1e-6)
+
+
+def test_a_design_that_does_not_assemble_is_a_row(tmp_path):
+    """A design whose robot does not assemble gets status no_assembly with the reason; a bad value, error."""
+    study = load_study(write_study(tmp_path, study_text(2)))
+    first = designs(study)[0]
+    far = type(first)(0, {"side": 200.0, "stroke_max": 70.0}, design_key({"side": 200.0, "stroke_max": 70.0}))
+    row = evaluate_design(study, far)
+    assert row["status"] == "no_assembly"
+    assert "cannot assemble robot '3sps-paper'" in row["message"]
+    assert row["workspace_fraction"] is None
+    short = type(first)(1, {"side": 50.0, "stroke_max": 5.0}, design_key({"side": 50.0, "stroke_max": 5.0}))
+    row = evaluate_design(study, short)
+    assert row["status"] == "error" and "lower bound 10.0 of z exceeds upper bound 5.0" in row["message"]
+
+
+def test_pareto_front_of_known_points():
+    """The front holds the points no other beats on both axes (maximised, or minimised where asked)."""
+    x = np.array([1.0, 2.0, 3.0, 2.0, 0.5, np.nan])
+    y = np.array([3.0, 2.0, 1.0, 1.0, 0.5, 9.0])
+    assert pareto_front(x, y).tolist() == [True, True, True, False, False, False]
+    assert pareto_front(x, y, x_max=False, y_max=False).tolist() == [False, False, False, False, True, False]
+
+
+# --------------------------------------------------------------------------- the engine and resume
+
+
+def test_the_local_cluster_gives_the_rows_of_a_serial_loop(tmp_path):
+    """A study through the in-process Dask cluster (2 workers) has exactly the rows of a plain loop (same seeds)."""
+    study = load_study(write_study(tmp_path, study_text(6)))
+    with LoopEngine() as loop:
+        serial = run_study(study, tmp_path / "serial", loop)
+    with DaskEngine(workers=2) as dask:
+        parallel = run_study(study, tmp_path / "dask", dask, batch=2)
+    a, b = read_rows(serial.csv), read_rows(parallel.csv)
+    assert steady(a) == steady(b)
+    assert len(a) == 6 and all(r["status"] == "ok" for r in a)
+    assert [r["design"] for r in b] == [str(i) for i in range(6)]
+    assert {r["worker"] for r in b} <= set(dask_workers_seen(b)) and all(r["worker"].startswith("tcp://") for r in b)
+    assert parallel.plot is not None and parallel.plot.stat().st_size > 1000
+    doc = json.loads((tmp_path / "dask" / "study.json").read_text())
+    assert doc["study_sha256"] == study.sha256 and doc["plan_seeds"] == [0, 1] and doc["finished"]
+
+
+def dask_workers_seen(rows: list[dict[str, str]]) -> list[str]:
+    return sorted({r["worker"] for r in rows})
+
+
+def test_a_rerun_skips_what_is_done(tmp_path):
+    """Rerunning a finished study measures nothing; a changed study file is refused unless --restart."""
+    path = write_study(tmp_path, study_text(3))
+    with LoopEngine() as loop:
+        first = run_study(load_study(path), tmp_path / "out", loop)
+        again = run_study(load_study(path), tmp_path / "out", loop)
+    assert (first.measured, again.measured, again.skipped) == (3, 0, 3)
+    path.write_text(study_text(3).replace("seeds = 2", "seeds = 1"), encoding="utf-8")
+    with LoopEngine() as loop:
+        with pytest.raises(StudyError, match="belongs to another version of the study"):
+            run_study(load_study(path), tmp_path / "out", loop)
+        assert run_study(load_study(path), tmp_path / "out", loop, restart=True).measured == 3
+
+
+def _crash_on_two(x: int) -> int:
+    if x == 2:
+        os._exit(3)  # a worker process dying, as a segfault in a compiled library would kill it
+    return 10 * x
+
+
+def test_a_worker_dying_loses_only_its_item():
+    """A batch whose worker dies is split; only the item that kills its worker gets the crash result, the rest run."""
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    try:
+        out = {}
+        with DaskEngine(workers=2) as engine:
+            engine.map_batches(_Each(_crash_on_two), [[0, 1], [2, 3], [4]],
+                               lambda i, results, worker: out.__setitem__(i, results),
+                               on_crash=lambda item, message: f"crashed: {message}")
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert out[0] == [0, 10] and out[2] == [40]
+    assert out[1][1] == 30 and out[1][0].startswith("crashed: the worker running it died (KilledWorker")
+
+
+class _Each:
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, batch):
+        return [self.fn(x) for x in batch]
+
+
+@pytest.mark.slow
+def test_sigterm_half_way_then_rerun_ends_with_the_uninterrupted_rows(tmp_path):
+    """A sweep killed by SIGTERM half-way leaves complete rows; rerun, it ends with the CSV of an uninterrupted run."""
+    path = write_study(tmp_path, study_text(10))
+    with LoopEngine() as loop:
+        whole = read_rows(run_study(load_study(path), tmp_path / "whole", loop).csv)
+    out = tmp_path / "cut"
+    cmd = [*PARAKIN, "sweep", str(path), "--out", str(out), "--workers", "1", "--batch", "1"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(_rows_if_any(out / "results.csv")) < 3:
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    cut = read_rows(out / "results.csv")
+    assert 3 <= len(cut) < 10, f"stopped with {len(cut)} rows of 10"
+    assert steady(cut) == [r for r in steady(whole) if r["key"] in {c["key"] for c in cut}]
+    done = subprocess.run([*PARAKIN, "sweep", str(path), "--out", str(out), "--workers", "1"], cwd=REPO,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"{10 - len(cut)} measured, {len(cut)} already in results.csv" in done.stdout
+    assert steady(read_rows(out / "results.csv")) == steady(whole)
+
+
+def _rows_if_any(path: Path) -> list[dict[str, str]]:
+    try:
+        return read_rows(path)
+    except (OSError, csv.Error):
+        return []
+
+
+# --------------------------------------------------------------------------- a real cluster
+
+
+@pytest.mark.slow
+def test_a_study_runs_on_a_dask_cluster_by_address(tmp_path):
+    """A `dask scheduler` and a `dask worker` started apart run the study given --scheduler; rows name that worker."""
+    assert DASK.exists(), "the distributed package's dask console script is missing"
+    scheduler_file = tmp_path / "scheduler.json"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    procs = [subprocess.Popen([str(DASK), "scheduler", "--port", "0", "--no-dashboard", "--scheduler-file",
+                               str(scheduler_file)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+    try:
+        address = _wait_for_address(scheduler_file)
+        procs.append(subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                       "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                      cwd=tmp_path, env=env))
+        worker = _wait_for_worker(address)
+        path = write_study(tmp_path, study_text(3))
+        done = subprocess.run([*PARAKIN, "sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler", address],
+                              cwd=REPO, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        rows = read_rows(tmp_path / "out" / "results.csv")
+        assert [r["status"] for r in rows] == ["ok"] * 3
+        assert {r["worker"] for r in rows} == {worker}
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def _wait_for_address(scheduler_file: Path) -> str:
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            return json.loads(scheduler_file.read_text())["address"]
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.1)
+    raise AssertionError("the dask scheduler wrote no address in 60 s")
+
+
+def _wait_for_worker(address: str) -> str:
+    from distributed import Client
+
+    with Client(address, timeout=30) as client:
+        client.wait_for_workers(1, timeout=60)
+        return next(iter(client.scheduler_info()["workers"]))
+
+
+def test_a_scheduler_that_does_not_answer_is_an_error_within_10_s(tmp_path):
+    """--scheduler at an address where nothing listens: exit 2 within 10 s, saying which address and what to start."""
+    path = write_study(tmp_path, study_text(2))
+    t0 = time.monotonic()
+    done = subprocess.run([*PARAKIN, "sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler",
+                           "tcp://127.0.0.1:9"], cwd=REPO, capture_output=True, text=True, timeout=60)
+    waited = time.monotonic() - t0
+    assert done.returncode == 2, done.stderr
+    assert "the Dask scheduler at tcp://127.0.0.1:9 does not answer" in done.stderr
+    assert "dask worker tcp://127.0.0.1:9" in done.stderr
+    assert waited < 10 + 5, f"{waited:.1f} s"  # 10 s promised; the rest is this process's start-up
+    assert main(["sweep", str(path), "--scheduler", "127.0.0.1:8786"]) == 2
