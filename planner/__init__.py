@@ -2,11 +2,11 @@
 
 The package is laid out in rooms, in the order data flows (docs/architecture.md):
 ``scene`` → ``geometry`` → ``validity`` → ``planning`` → ``certify`` → ``playback`` →
-``export`` → ``commands``. The public names below are loaded on first use, so that ``import planner``
+``studies`` → ``export`` → ``commands``. The public names below are loaded on first use, so that ``import planner``
 (and the command line) does not import OMPL, FCL and meshcat before they are needed.
 """
 
-from .exceptions import CollisionGeometryError, CollisionWorldError, PlannerError, PlanningError, SceneError
+from .exceptions import CollisionGeometryError, CollisionWorldError, PlannerError, PlanningError, SceneError, StudyError
 
 _LAZY = {
     "Obstacle": "scene", "PlanningSettings": "scene", "Scene": "scene", "SceneRobot": "scene", "Task": "scene",
@@ -19,13 +19,14 @@ _LAZY = {
     "write_trajectory": "certify",
     "LiveViewer": "playback", "plan_and_write": "playback", "plot_margins": "playback", "plot_measure_map": "playback",
     "scene_visuals": "playback", "write_animation_html": "playback", "scene_snapshot": "playback",
+    "DaskEngine": "studies", "load_study": "studies", "run_study": "studies",
     "ExportError": "export", "robot_mjcf": "export", "robot_urdf": "export", "run_benchmark": "export",
     "scene_mjcf": "export", "trajectory_table": "export",
 }
 """Public name -> the room (subpackage) that defines it."""
 
 __all__ = ["CollisionGeometryError", "CollisionWorldError", "PlannerError", "PlanningError", "SceneError",
-           *sorted(_LAZY)]
+           "StudyError", *sorted(_LAZY)]
 
 
 def __getattr__(name: str):

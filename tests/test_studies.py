@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -410,3 +411,72 @@ def test_a_scheduler_that_does_not_answer_is_an_error_within_10_s(tmp_path):
     assert "dask worker tcp://127.0.0.1:9" in done.stderr
     assert waited < 10 + 5, f"{waited:.1f} s"  # 10 s promised; the rest is this process's start-up
     assert main(["sweep", str(path), "--scheduler", "127.0.0.1:8786"]) == 2
+
+
+# --------------------------------------------------------------------------- shipped studies, documentation, benchmark
+
+
+STUDIES = sorted((REPO / "scenes" / "studies").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=[p.stem for p in STUDIES])
+def test_shipped_studies_load(path):
+    """Each shipped study reads, names real parameters and gives its designs inside their ranges."""
+    study = load_study(path)
+    found = designs(study)
+    assert len(found) == study.design_count() >= 16
+    for p in study.parameters:
+        assert all(p.low <= d.values[p.name] <= p.high for d in found)
+
+
+def test_studies_cover_a_tripod_and_a_stewart_platform():
+    """The shipped studies include one of the tripod cell and one of a 6-UPS."""
+    models = set()
+    for path in STUDIES:
+        models |= {r.model for r in nominal_scene(load_study(path)).robots}
+    assert {"3sps-paper", "6ups"} <= models
+
+
+def test_every_study_key_is_in_the_readme():
+    """Every key the study reader accepts appears in the README's Design studies section."""
+    from planner.studies import study as reader
+
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Design studies"):]
+    section = section[:section.index("\n## ", 5)]
+    keys = set()
+    for name in ("_STUDY_KEYS", "_DESIGN_KEYS", "_PARAMETER_KEYS", "_WORKSPACE_KEYS", "_PLAN_KEYS", "_PARETO_KEYS"):
+        keys |= set(getattr(reader, name))
+    missing = sorted(k for k in keys if not re.search(rf"(^|[\s\[(]){re.escape(k)}( =|\]|/)", section, re.M))
+    assert not missing, missing
+    for column in ("workspace_fraction", "sigma_N_min", "plan_success", "plan_median_time", "status", "worker"):
+        assert f"`{column}`" in section
+
+
+def test_the_cache_directory_reaches_the_workers(tmp_path):
+    """With a kernel cache directory, the local cluster's workers derive and keep the robot's kernels there."""
+    study = load_study(write_study(tmp_path, study_text(1, metrics="[metrics.workspace]\nresolution = 2\n")))
+    cache = tmp_path / "cache"
+    with DaskEngine(workers=1, cache_dir=str(cache)) as engine:
+        run = run_study(study, tmp_path / "out", engine)
+    assert run.statuses["ok"] == 1
+    assert list((cache / "kernels").glob("*/meta.json")), sorted(cache.rglob("*"))
+
+
+def test_the_benchmark_on_the_engine_gives_the_rows_of_the_loop(tmp_path):
+    """parakin benchmark's runs mapped on a local Dask cluster give the in-process rows but for the timings."""
+    from export_scene import ONE_TRIPOD
+
+    from planner.export import run_benchmark
+    from planner.scene import load_scene
+
+    path = tmp_path / "one-tripod.toml"
+    path.write_text(ONE_TRIPOD, encoding="utf-8")
+    scene = load_scene(path)
+    here = run_benchmark(scene, ["RRTConnect"], 3, time_limit=5.0)
+    with DaskEngine(workers=2) as engine:
+        there = run_benchmark(scene, ["RRTConnect"], 3, time_limit=5.0, engine=engine)
+    timing = {"time", "memory", "validation time", "simplification time"}
+    strip = [[{k: v for k, v in row.items() if k not in timing} for row in r.rows["RRTConnect"]] for r in (here, there)]
+    assert strip[0] == strip[1]
+    assert all(row["revalidated"] for row in here.rows["RRTConnect"])

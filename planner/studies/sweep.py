@@ -46,6 +46,9 @@ class StudyRun:
     study_json: Path | None = None
     plot: Path | None = None
     seconds: float = 0.0
+    """[s] the whole run."""
+    measuring: float = 0.0
+    """[s] of it spent measuring the designs (the engine's map, results.csv written after each batch)."""
     engine: str = ""
 
 
@@ -110,7 +113,9 @@ def run_study(study: Study, out_dir: str | Path, engine: LoopEngine | DaskEngine
         if progress:
             progress(done[0], len(todo), time.perf_counter() - t0)
 
+    t1 = time.perf_counter()
     engine.map_batches(partial(evaluate_batch, study), batches, on_result, on_crash=partial(_crashed_row, study))
+    measuring = time.perf_counter() - t1
     doc["finished"] = _now()
     doc["runs"].append({"started": started, "finished": doc["finished"], "engine": engine.description,
                         "measured": len(todo), "skipped": skipped, "batch": size})
@@ -118,7 +123,7 @@ def run_study(study: Study, out_dir: str | Path, engine: LoopEngine | DaskEngine
     statuses = {s: sum(r["status"] == s for r in table.rows.values()) for s in STATUSES}
     plot = pareto_plot(study, table, out / f"{study.name}_pareto.png") if study.pareto else None
     return StudyRun(len(every), skipped, len(todo), statuses, paths["csv"], paths["study"], plot,
-                    time.perf_counter() - t0, engine.description)
+                    time.perf_counter() - t0, measuring, engine.description)
 
 
 def _crashed_row(study: Study, design: Design, message: str) -> dict[str, object]:
