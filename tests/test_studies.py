@@ -447,7 +447,7 @@ def test_every_study_key_is_in_the_readme():
     keys = set()
     for name in ("_STUDY_KEYS", "_DESIGN_KEYS", "_PARAMETER_KEYS", "_WORKSPACE_KEYS", "_PLAN_KEYS", "_PARETO_KEYS"):
         keys |= set(getattr(reader, name))
-    missing = sorted(k for k in keys if not re.search(rf"(^|[\s\[(]){re.escape(k)}( =|\]|/)", section, re.M))
+    missing = sorted(k for k in keys if not re.search(rf"(^|[\s\[(.]){re.escape(k)}( =|\]|\.)", section, re.M))
     assert not missing, missing
     for column in ("workspace_fraction", "sigma_N_min", "plan_success", "plan_median_time", "status", "worker"):
         assert f"`{column}`" in section
@@ -480,3 +480,20 @@ def test_the_benchmark_on_the_engine_gives_the_rows_of_the_loop(tmp_path):
     strip = [[{k: v for k, v in row.items() if k not in timing} for row in r.rows["RRTConnect"]] for r in (here, there)]
     assert strip[0] == strip[1]
     assert all(row["revalidated"] for row in here.rows["RRTConnect"])
+
+
+def test_results_csv_is_sorted_by_design_and_reads_back_exactly(tmp_path):
+    """Rows added in any order are written by design index; floats read back to the same value; old rows resume."""
+    from planner.studies import ResultTable
+
+    study = load_study(write_study(tmp_path, study_text(3)))
+    found = designs(study)
+    table = ResultTable(study, tmp_path / "results.csv")
+    for d in reversed(found):
+        table.add([{"design": d.index, "key": d.key, **d.values, "status": "ok", "workspace_fraction": 1 / 3}])
+    table.write()
+    rows = read_rows(tmp_path / "results.csv")
+    assert [r["design"] for r in rows] == ["0", "1", "2"]
+    assert float(rows[0]["side"]) == found[0].values["side"] and float(rows[0]["workspace_fraction"]) == 1 / 3
+    again = ResultTable(study, tmp_path / "results.csv")
+    assert again.load({d.key: d.index for d in found[:2]}) == 2  # a design not of the study is not kept
