@@ -497,3 +497,19 @@ def test_results_csv_is_sorted_by_design_and_reads_back_exactly(tmp_path):
     assert float(rows[0]["side"]) == found[0].values["side"] and float(rows[0]["workspace_fraction"]) == 1 / 3
     again = ResultTable(study, tmp_path / "results.csv")
     assert again.load({d.key: d.index for d in found[:2]}) == 2  # a design not of the study is not kept
+
+
+def test_the_progress_bar_shows_rate_and_eta_only_on_a_terminal(capsys):
+    """The bar says done/total, designs per second and the time left; off a terminal (or --quiet) it draws nothing."""
+    from planner.commands.sweep import ProgressBar
+
+    quiet, off_terminal = ProgressBar(True), ProgressBar(False)
+    assert not quiet.shown and not off_terminal.shown  # pytest's stderr is no terminal
+    off_terminal(5, 10, 2.0)
+    assert capsys.readouterr().err == ""
+    bar = ProgressBar(False)
+    bar.shown = True  # as on a terminal
+    bar(5, 10, 2.0)
+    assert capsys.readouterr().err == f"\r[{'#' * 15}{'.' * 15}] 5/10 designs  2.50/s  ETA 00:02"
+    bar(10, 10, 4.0)
+    assert capsys.readouterr().err.endswith("10/10 designs  2.50/s  ETA 00:00\n")
