@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "local cluster in this process, one worker per core)")
     p.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--serial", action="store_true", help="no Dask: every design in this process, one after another")
-    p.add_argument("--batch", type=int, help="designs per task (default: about four tasks per worker, at most 16)")
+    p.add_argument("--batch", type=int, help="designs per task (default: 16 tasks per worker, at most 16 designs)")
     p.add_argument("--cache-dir", metavar="DIR", help="the workers' kernel cache (PARAKIN_CACHE; on a cluster, a "
                    "shared filesystem)")
     p.add_argument("--restart", action="store_true", help="discard the results of an earlier run instead of resuming")

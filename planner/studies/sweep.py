@@ -53,8 +53,12 @@ class StudyRun:
 
 
 def batch_size(remaining: int, workers: int) -> int:
-    """Designs per task: about four tasks per worker (balance), at most :data:`MAX_BATCH` (fresh results.csv)."""
-    return max(1, min(MAX_BATCH, math.ceil(remaining / (4 * max(1, workers)))))
+    """Designs per task: about sixteen tasks per worker, at most :data:`MAX_BATCH` (fresh results.csv).
+
+    Many tasks per worker keep the workers busy to the end (the last task of a worker is
+    what the others may wait for); a task of even one design costs milliseconds to schedule.
+    """
+    return max(1, min(MAX_BATCH, math.ceil(remaining / (16 * max(1, workers)))))
 
 
 def _now() -> str:
