@@ -5,7 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from kinematics import kernels as kn
 from planner import SceneChecker, load_scene
+from planner.validity.robot_checker import within_limits
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 
@@ -40,3 +42,55 @@ def test_fused_states_give_the_separate_calls_verdicts_and_counts(name, moving):
     assert fused.rejections.states == separate.rejections.states
     assert fused.rejections.pairs == separate.rejections.pairs
     assert sum(fused.rejections.states.values()) > 0
+
+
+@pytest.mark.parametrize("name", ["tripod-cell.toml", "stewart-window.toml", "delta-pair.toml"])
+def test_limits_are_tested_before_the_measures_in_the_documented_order(name):
+    """On 400 seeded uniform states of every moving robot: the solve with the limits first gives the full solve's
+    verdict and joints, and the reason STATE_ORDER names (closure, limits, working mode, singular) from the full
+    solve's status and the limits; a state out of its limits carries no measures."""
+    checker = SceneChecker(load_scene(SCENES / name))
+    states = _uniform(checker, np.random.default_rng(7), 400)
+    seen = set()
+    for name_, rc, part in checker._parts:
+        kernels, lo, hi = rc.kernels, rc.lower_slack, rc.upper_slack
+        for x in states:
+            x_op = np.ascontiguousarray(x[part])
+            x_full, info_full = kernels.new_outputs()
+            full = kernels.ik(x_op, rc.x_ref, rc.params, x_full, info_full)
+            status = kernels.ik_within(x_op, rc.x_ref, rc.params, rc._x, rc._info, lo, hi, rc.cone_rx, rc.cone_ry,
+                                       rc.cone_cos)
+            inside = within_limits(x_full, rc.lower, rc.upper, rc.cone_rx, rc.cone_ry, rc.cone_cos)
+            if full & kn.S_NOT_CONVERGED:
+                expected = "closure"
+            elif not inside:
+                expected = "limits"
+                seen.add(("limits", full))
+                assert np.isnan(rc._info[kn.I_SIGMA_N]) and np.isnan(rc._info[kn.I_SIGMA_A])
+            elif full & kn.S_WRONG_MODE:
+                expected = "working_mode"
+            elif full:
+                expected = rc.rejection_reason(full)
+            else:
+                expected = None
+            assert (status == 0) == (expected is None), (name_, x_op)
+            np.testing.assert_array_equal(rc._x, x_full)
+            if expected is not None:
+                assert rc.rejection_reason(status) == expected, (name_, x_op, full, status)
+    assert ("limits", 0) in seen
+
+
+def test_a_state_out_of_a_limit_and_near_singular_counts_as_limits():
+    """With thresholds no state meets, every solved state is singular: those out of a limit still count as
+    "limits" (STATE_ORDER), the others as singular, in the one-call check and the separate calls alike."""
+    scene = load_scene(SCENES / "tripod-cell.toml")
+    checkers = [SceneChecker(scene, moving=["tripod_a"]), _unfused(scene, ["tripod_a"])]
+    for checker in checkers:
+        rc = checker.checkers["tripod_a"]
+        rc.thresholds = {"N": 10.0, "A": 10.0, "B": 10.0}
+        rc.params[:] = rc.kernels.params(thresholds=rc.thresholds, check_limits=False, max_iter=30)
+    for x in _uniform(checkers[0], np.random.default_rng(5), 300):
+        assert not checkers[0].is_valid(x) and not checkers[1].is_valid(x)
+    counts = checkers[0].rejections.states
+    assert counts == checkers[1].rejections.states
+    assert counts[("tripod_a", "limits")] > 100 and counts[("tripod_a", "singular_N")] > 10, counts

@@ -20,6 +20,8 @@ their arrays from ``gf``, ``gi`` and one float and one int workspace per solve (
 Entry points (compiled on first use for one signature, cached on disk):
 
 - ``solve(target, guess, params, x_out, info, mode, gf, gi) -> status`` (one state);
+- ``solve_within(..., gf, gi, lo, hi, cone_rx, cone_ry, cone_cos) -> status``: the same, the caller's
+  limits tested before the measures;
 - ``solve_batch(T, G, params, X_out, INFO, ST, mode, gf, gi)`` (parallel over rows);
 - ``evaluate(x, f, J, gf, gi)``: F and E_k at one state; ``evaluate_batch(X, F, E, gf, gi)``;
 - ``eliminate(x, Es, O, A, B, gf, gi) -> sigma_N``: scaled E_k, oriented O, A, B;
@@ -379,8 +381,8 @@ def workspace(gi):
 
 
 @_glue
-def solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi):
-    """:func:`solve` with given workspaces."""
+def solved_from(target, guess, params, x_out, mode, gf, gi, wf, wi):
+    """x_out from guess: Newton towards target (IK, FK) or guess itself (MEASURE); returns the J buffer at x_out."""
     for i in range(x_out.shape[0]):
         x_out[i] = guess[i]
     if mode == L.MEASURE:
@@ -394,6 +396,13 @@ def solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi):
         for k in range(given.shape[0]):
             x_out[given[k]] = target[k]
         cur = call_step(gi[L.G_NEWTON], gf, gi, wf, wi, x_out, params, params, mode)
+    return cur
+
+
+@_glue
+def solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi):
+    """:func:`solve` with given workspaces."""
+    cur = solved_from(target, guess, params, x_out, mode, gf, gi, wf, wi)
     return call_step(gi[L.G_CHECKS], gf, gi, wf, wi, x_out, params, info, cur)
 
 
@@ -403,6 +412,29 @@ def solve(target, guess, params, x_out, info, mode, gf, gi):
     no solve, the checks at guess. guess, x_out (n_x,), info (n_info,). Returns the status bits."""
     wf, wi = workspace(gi)
     return solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi)
+
+
+@njit(cache=True, error_model="numpy")
+def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_rx, cone_ry, cone_cos):
+    """:func:`solve` against the caller's limits, tested as soon as the closure is solved (before the measures).
+
+    A solved state out of [lo, hi] (n_x,) or a cone (cos rx cos ry < cone_cos, (n_cones,)
+    each) returns S_LIMITS alone, with info's limit entries set and the measures and
+    signature nan: it pays for no elimination. Otherwise the status and info are
+    :func:`solve`'s with ``params`` (whose own limit flag still applies).
+    """
+    wf, wi = workspace(gi)
+    cur = solved_from(target, guess, params, x_out, mode, gf, gi, wf, wi)
+    quick = params.copy()
+    quick[L.P_MEASURE], quick[L.P_CHECK_LIMITS] = 0.0, 0.0
+    status = call_step(gi[L.G_CHECKS], gf, gi, wf, wi, x_out, quick, info, cur)
+    if status != 0:
+        return status
+    code = rt.limit_code(x_out, lo, hi, cone_rx, cone_ry, cone_cos)
+    if code >= 0:
+        info[L.I_LIMIT], info[L.I_LIMITS_OK] = code, 0.0
+        return L.S_LIMITS
+    return call_step(gi[L.G_CHECKS], gf, gi, wf, wi, x_out, params, info, cur)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -459,5 +491,5 @@ def weld_traces(x, w, gf, gi):
         call_weld(gi[L.G_WELD], x, floats(gf, gi, L.F_P), w)
 
 
-ENTRY_POINTS = ("solve", "solve_batch", "evaluate", "evaluate_batch", "eliminate", "weld_traces")
+ENTRY_POINTS = ("solve", "solve_within", "solve_batch", "evaluate", "evaluate_batch", "eliminate", "weld_traces")
 """The cached entry points (the steps are compiled by the cache as cfuncs)."""

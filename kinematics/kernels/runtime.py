@@ -53,6 +53,7 @@ _F1, _F2, _F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, :
 _I1 = types.int64[::1]
 SIGNATURES = {
     "solve": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1),
+    "solve_within": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1, _F1, _F1, _I1, _I1, _F1),
     "solve_batch": (_F2, _F2, _F1, _F2, _F2, _I1, types.int64, _F1, _I1),
     "evaluate": (_F1, _F1, _F2, _F1, _I1),
     "evaluate_batch": (_F2, _F2, _F3, _F1, _I1),
@@ -72,6 +73,10 @@ def entry(name: str):
 solve_kernel = routines.solve
 """The shared compiled ``solve(target, guess, params, x_out, info, mode, gf, gi)``, for other compiled code:
 a caller that binds a robot's ``Kernels.gf`` and ``Kernels.gi`` calls it as :meth:`Kernels.solve` does."""
+
+solve_within_kernel = routines.solve_within
+"""The shared compiled ``solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_rx, cone_ry,
+cone_cos)``: ``solve_kernel`` with the caller's limits tested before the measures (S_LIMITS alone when out)."""
 
 _steps: dict[str, object] = {}
 
@@ -252,6 +257,11 @@ class Kernels:
         """Inverse kinematics: ``solve(x_op, guess, params, x_out, info, IK)``."""
         return self._solve(x_op, guess, params, x_out, info, layout.IK, self.gf, self.gi)
 
+    def ik_within(self, x_op, guess, params, x_out, info, lo, hi, cone_rx, cone_ry, cone_cos) -> int:
+        """Inverse kinematics against the caller's limits, tested before the measures (``solve_within``)."""
+        return self._solve_within(x_op, guess, params, x_out, info, layout.IK, self.gf, self.gi, lo, hi, cone_rx,
+                                  cone_ry, cone_cos)
+
     def fk(self, q_a, guess, params, x_out, info) -> int:
         """Forward kinematics: ``solve(q_a, guess, params, x_out, info, FK)``."""
         return self._solve(q_a, guess, params, x_out, info, layout.FK, self.gf, self.gi)
@@ -260,6 +270,10 @@ class Kernels:
         """Residual, measures, working mode and limits at ``x`` (n_x,) into ``info``."""
         return self._solve(self._no_target, np.ascontiguousarray(x, dtype=float), params,
                            np.empty(self.n_x), info, layout.MEASURE, self.gf, self.gi)
+
+    @functools.cached_property
+    def _solve_within(self):
+        return entry("solve_within")
 
     @functools.cached_property
     def _solve_batch(self):

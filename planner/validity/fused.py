@@ -2,12 +2,12 @@
 
 :func:`scene_state` does, for each moving robot in turn, what the Python hot path did in
 four compiled calls and the glue between them: the shared solve kernel
-(:data:`kinematics.solve_kernel`: Newton on the closure, the working mode, the three
-singularity measures) bound to the robot's geometry arrays, the scene's joint limits and
-cones, the chain walk (:func:`kinematics.link_poses`) and the shape poses
-(:func:`kinematics.attached_poses`) written into the compiled collision world's pose rows;
-then one query of that world (:func:`planner.geometry.broadphase.world_touch`). It stops
-at the first robot that fails.
+(:data:`kinematics.solve_within_kernel`: Newton on the closure, then the scene's joint
+limits and cones, then only for a state within them the working mode and the three
+singularity measures) bound to the robot's geometry arrays, the chain walk
+(:func:`kinematics.link_poses`) and the shape poses (:func:`kinematics.attached_poses`)
+written into the compiled collision world's pose rows; then one query of that world
+(:func:`planner.geometry.broadphase.world_touch`). It stops at the first robot that fails.
 
 Every array a robot needs is held by Python (its :class:`~planner.validity.RobotChecker`,
 its ``Kernels``, its ``Chain``) and reached from one row of an int table of addresses and
@@ -25,11 +25,10 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from kinematics import attached_poses, link_poses, solve_kernel
+from kinematics import attached_poses, link_poses, solve_within_kernel
 from kinematics import kernels as kn
 
 from ..geometry.broadphase import world_poses, world_touch
-from .robot_checker import within_limits
 
 COLUMNS = ("gf", "n_gf", "gi", "n_gi", "params", "guess", "x", "n_x", "info", "n_info", "lower", "upper",
            "cone_rx", "cone_ry", "cone_cos", "n_cones", "kind", "father", "placement", "var", "links", "n_links",
@@ -37,8 +36,6 @@ COLUMNS = ("gf", "n_gf", "gi", "n_gi", "params", "guess", "x", "n_x", "info", "n
            "target")
 """Columns of the robot table: the address (or size) of each array a robot's part of the state check reads."""
 _C = {name: k for k, name in enumerate(COLUMNS)}
-LIMITS = -1
-"""Status :func:`scene_state` reports for a robot solved in its working mode but out of a joint limit or cone."""
 _IK = kn.IK
 _N_PARAMS = kn.N_PARAMS
 
@@ -63,19 +60,19 @@ def _ints(address, shape):
 
 @numba.njit(cache=True)
 def _robot_part(x, r, P):
-    """One robot (its table row ``r``): solve, limits, poses into P's rows. Returns 0, a kernel status or LIMITS."""
+    """One robot (its table row ``r``): solve (limits before measures), poses into P's rows. Returns 0 or the
+    kernel status (S_LIMITS alone: solved but out of a limit)."""
     n_x, n_links, n_shapes, n_cones, n_op = r[7], r[21], r[26], r[15], r[29]
     target = _floats(r[30], (n_op,))
     for a in range(n_op):
         target[a] = x[r[28] + a]
     q = _floats(r[6], (n_x,))
-    status = solve_kernel(target, _floats(r[5], (n_x,)), _floats(r[4], (_N_PARAMS,)), q, _floats(r[8], (r[9],)),
-                          _IK, _floats(r[0], (r[1],)), _ints(r[2], (r[3],)))
+    status = solve_within_kernel(target, _floats(r[5], (n_x,)), _floats(r[4], (_N_PARAMS,)), q,
+                                 _floats(r[8], (r[9],)), _IK, _floats(r[0], (r[1],)), _ints(r[2], (r[3],)),
+                                 _floats(r[10], (n_x,)), _floats(r[11], (n_x,)), _ints(r[12], (n_cones,)),
+                                 _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,)))
     if status != 0:
         return status
-    if not within_limits(q, _floats(r[10], (n_x,)), _floats(r[11], (n_x,)), _ints(r[12], (n_cones,)),
-                         _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,))):
-        return LIMITS
     T = _floats(r[20], (n_links, 4, 4))
     link_poses(q, _ints(r[16], (n_links,)), _ints(r[17], (n_links,)), _floats(r[18], (n_links, 4, 4)),
                _ints(r[19], (n_links, 6)), T)
@@ -132,7 +129,7 @@ class FusedStates:
         T_world_base, scale, shape_link, T_link_shape = pose
         chain = rc.chain
         arrays = {"gf": rc.kernels.gf, "gi": rc.kernels.gi, "params": rc.params, "guess": rc.x_ref, "x": rc._x,
-                  "info": rc._info, "lower": rc.lower, "upper": rc.upper, "cone_rx": rc.cone_rx,
+                  "info": rc._info, "lower": rc.lower_slack, "upper": rc.upper_slack, "cone_rx": rc.cone_rx,
                   "cone_ry": rc.cone_ry, "cone_cos": rc.cone_cos, "kind": chain.kind, "father": chain.father,
                   "placement": chain.placement, "var": chain.var, "links": chain.poses_into(rc.x_ref),
                   "T_world_base": T_world_base, "scale": np.array([scale]), "shape_link": shape_link,

@@ -14,11 +14,16 @@ from kinematics import kernels as kn
 from ..scene import SceneRobot
 from .rejections import STATE_REASONS, Rejections
 
-NOT_CONVERGED, WRONG_MODE = kn.S_NOT_CONVERGED, kn.S_WRONG_MODE
+NOT_CONVERGED, WRONG_MODE, LIMITS = kn.S_NOT_CONVERGED, kn.S_WRONG_MODE, kn.S_LIMITS
 """Status bits of the kernels, read once (the rejection path tests them)."""
 
 REASONS = ("closure", "working_mode", "limits", "singular", "collision")
-"""Categories of invalidity, in the order they are checked."""
+"""Categories of invalidity, in the order the full solve (:meth:`RobotChecker.solve`) reports them."""
+STATE_ORDER = ("closure", "limits", "working_mode", "singular")
+"""The order in which the state checks (:meth:`RobotChecker.solve_fast`, the one-call check) test and count
+a robot's kinematic reasons: limits right after the closure is solved, before the elimination that the
+working mode and the measures need, so a state out of its limits pays for neither. A state both out of a
+limit and off its working mode is counted under "limits"; one out of a limit and near-singular too."""
 _UNDECIDED = kn.S_NOT_CONVERGED | kn.S_WRONG_MODE | kn.S_FALSE_ROOT  # status bits that depend on the guess
 
 
@@ -103,6 +108,9 @@ class RobotChecker:
             # limits are checked here, with the scene's overrides, not with the robot file's
             self.params = self.kernels.params(thresholds=self.thresholds, check_limits=False, max_iter=30)
             self._x, self._info = self.kernels.new_outputs()
+        # within_limits' slack, folded into the bounds the kernels test before the measures
+        self.lower_slack = self.lower - 1e-12
+        self.upper_slack = self.upper + 1e-12
 
     # -- kinematics ----------------------------------------------------------------------
     def reference_measures(self, x: np.ndarray) -> tuple[dict[str, float], tuple[int, int]]:
@@ -141,15 +149,13 @@ class RobotChecker:
                 return s.x
             self.rejections.state(self.scene_robot.name, self.reason_of(s), x_op)
             return None
-        status = self.kernels.ik(x_op, self.x_ref if guess is None else guess, self.params, self._x, self._info)
-        if status != 0:  # not converged, false root, working mode or singular (limits are ours)
+        status = self.kernels.ik_within(x_op, self.x_ref if guess is None else guess, self.params, self._x,
+                                        self._info, self.lower_slack, self.upper_slack, self.cone_rx, self.cone_ry,
+                                        self.cone_cos)
+        if status != 0:  # not converged, false root, limits, working mode or singular (STATE_ORDER)
             self._reject(self.rejection_reason(status), x_op)
             return None
-        x = self._x
-        if not within_limits(x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
-            self._reject("limits", x_op)
-            return None
-        return x.copy()
+        return self._x.copy()
 
     def solve_verdict(self, x_op: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray | None, bool]:
         """Motion rakes: (joint vector, False) when valid; (None, True) when solved in the working mode but
@@ -177,18 +183,18 @@ class RobotChecker:
             self.rejections.examples[key] = np.array(x_op, dtype=float)
 
     def rejection_reason(self, status: int) -> str:
-        """The first reason (in the order of ``REASONS``) behind a non-zero kernel status, for the last solve.
+        """The first reason (in the order of :data:`STATE_ORDER`) behind a non-zero status of ``solve_within``.
 
-        The kernels do not check limits here: a singular state is tested against them
-        first, so that the count follows the order of the checks.
+        The kernels test the scene's limits right after the closure is solved and stop
+        there (S_LIMITS alone), so a state out of them has no working mode or measures.
         """
         if status & NOT_CONVERGED:  # S_FALSE_ROOT comes with it
             return "closure"
+        if status & LIMITS:
+            return "limits"
         if status & WRONG_MODE:
             return "working_mode"
         kn, info = self.kn, self._info
-        if not within_limits(self._x, self.lower, self.upper, self.cone_rx, self.cone_ry, self.cone_cos):
-            return "limits"
         for k, i in (("N", kn.I_SIGMA_N), ("A", kn.I_SIGMA_A), ("B", kn.I_SIGMA_B)):
             if info[i] < self.thresholds[k]:
                 return f"singular_{k}"

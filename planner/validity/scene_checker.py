@@ -41,7 +41,7 @@ from kinematics import attached_poses
 from ..geometry import Clearance, RobotGeometry, derive_geometry
 from ..scene import Scene, rest_configuration
 from .collision import SceneCollision
-from .fused import LIMITS, FusedStates
+from .fused import FusedStates
 from .motion import RAKE, REFINE, bisect_walk, certify_step, rake_order, sweep_bound
 from .rejections import Rejections
 from .robot_checker import JointSolution, RobotChecker
@@ -232,8 +232,7 @@ class SceneChecker:
         k, status = (int(v) for v in self.fused.out)
         if k >= 0:  # a robot failed its kinematic checks
             name, rc, part = self._parts[k]
-            reason = "limits" if status == LIMITS else rc.rejection_reason(status)
-            self.rejections.state(name, reason, x[part])
+            self.rejections.state(name, rc.rejection_reason(status), x[part])
             return False
         if not self.collision.settle(status):
             return True
