@@ -94,3 +94,23 @@ def test_a_state_out_of_a_limit_and_near_singular_counts_as_limits():
     counts = checkers[0].rejections.states
     assert counts == checkers[1].rejections.states
     assert counts[("tripod_a", "limits")] > 100 and counts[("tripod_a", "singular_N")] > 10, counts
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in SCENES.glob("*.toml")))
+def test_the_compiled_batch_gives_is_valid_verdicts_and_counts(name):
+    """On 300 seeded states uniform in the bounds of every shipped scene (and the start and goal): is_valid_batch
+    gives is_valid's verdict state by state, the same rejections by robot and reason, examples and blocking pairs."""
+    scene = load_scene(SCENES / name)
+    batch, single = SceneChecker(scene), SceneChecker(scene)
+    assert batch.fused is not None
+    states = _uniform(batch, np.random.default_rng(11), 300)
+    verdicts = batch.is_valid_batch(states)
+    expected = np.array([single.is_valid(x) for x in states])
+    np.testing.assert_array_equal(verdicts, expected)
+    assert batch.rejections.states == single.rejections.states
+    assert batch.rejections.pairs == single.rejections.pairs
+    assert batch.rejections.examples.keys() == single.rejections.examples.keys()
+    for key, example in single.rejections.examples.items():
+        np.testing.assert_array_equal(batch.rejections.examples[key], example)
+    assert batch.n_checks == single.n_checks == len(states)
+    assert sum(batch.rejections.states.values()) > 0

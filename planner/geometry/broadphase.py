@@ -354,6 +354,13 @@ def world_touch(F, I, margin):
 
 
 @numba.njit(cache=True)
+def world_hit(I):
+    """The pair (rows; -1, -1 when none) of the smallest gap the last query found, as :meth:`CompiledWorld.hit`."""
+    o = I[_I0 + 19]
+    return I[o], I[o + 1]
+
+
+@numba.njit(cache=True)
 def world_clearance(F, I, cap, rel):
     """Lower bound of the smallest distance over the checked pairs of the active groups, one compiled call.
 

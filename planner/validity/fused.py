@@ -28,7 +28,7 @@ from numba.extending import intrinsic
 from kinematics import attached_poses, link_poses, solve_within_kernel
 from kinematics import kernels as kn
 
-from ..geometry.broadphase import world_poses, world_touch
+from ..geometry.broadphase import world_hit, world_poses, world_touch
 
 COLUMNS = ("gf", "n_gf", "gi", "n_gi", "params", "guess", "x", "n_x", "info", "n_info", "lower", "upper",
            "cone_rx", "cone_ry", "cone_cos", "n_cones", "kind", "father", "placement", "var", "links", "n_links",
@@ -107,6 +107,34 @@ def scene_state(x, table, F, I, out):
     return verdict == 0
 
 
+_SIGMAS = (kn.I_SIGMA_N, kn.I_SIGMA_A, kn.I_SIGMA_B)
+
+
+@numba.njit(cache=True)
+def scene_states(X, table, F, I, verdicts, outs, sigmas, hits):
+    """:func:`scene_state` over the rows of X (n, n_op_total) in one call, with what each refusal needs to be counted.
+
+    Args:
+        X: One flat state per row.
+        table, F, I: As :func:`scene_state`.
+        verdicts: (n,) bool, the verdicts.
+        outs: (n, 2) int, each state's ``out`` of :func:`scene_state`.
+        sigmas: (n, 3): sigma of N, A, B of the robot that failed (nan when not measured).
+        hits: (n, 2) int: the pair (rows) of a state refused by a primitive contact, else -1.
+    """
+    out = np.empty(2, dtype=np.int64)
+    for s in range(X.shape[0]):
+        verdicts[s] = scene_state(X[s], table, F, I, out)
+        outs[s, 0], outs[s, 1] = out[0], out[1]
+        hits[s, 0], hits[s, 1] = -1, -1
+        if out[0] >= 0:
+            info = _floats(table[out[0], 8], (table[out[0], 9],))
+            for a in range(3):
+                sigmas[s, a] = info[_SIGMAS[a]]
+        elif out[1] == 1:
+            hits[s, 0], hits[s, 1] = world_hit(I)
+
+
 class FusedStates:
     """The robot table of :func:`scene_state` for a scene checker (compiled kinematics, compiled collisions).
 
@@ -149,6 +177,14 @@ class FusedStates:
         for key, value in sizes.items():
             row[_C[key]] = value
         return row
+
+    def check_batch(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`scene_states` on the rows of ``X`` (contiguous float64): (verdicts, outs, sigmas, hits)."""
+        n = X.shape[0]
+        verdicts, outs = np.zeros(n, dtype=np.bool_), np.zeros((n, 2), dtype=np.int64)
+        sigmas, hits = np.full((n, 3), np.nan), np.zeros((n, 2), dtype=np.int64)
+        scene_states(X, self.table, self.F, self.I, verdicts, outs, sigmas, hits)
+        return verdicts, outs, sigmas, hits
 
     def check(self, x: np.ndarray) -> bool:
         """:func:`scene_state` at ``x`` (contiguous float64); see :attr:`out` for why it failed."""

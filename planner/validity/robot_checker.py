@@ -195,10 +195,21 @@ class RobotChecker:
         if status & WRONG_MODE:
             return "working_mode"
         kn, info = self.kn, self._info
-        for k, i in (("N", kn.I_SIGMA_N), ("A", kn.I_SIGMA_A), ("B", kn.I_SIGMA_B)):
-            if info[i] < self.thresholds[k]:
+        return self.singular_reason((info[kn.I_SIGMA_N], info[kn.I_SIGMA_A], info[kn.I_SIGMA_B]))
+
+    def singular_reason(self, sigmas) -> str:
+        """The reason of a state refused as near-singular with sigma of N, A, B ``sigmas``: the first below its
+        threshold."""
+        for k, sigma in zip("NAB", sigmas, strict=True):
+            if sigma < self.thresholds[k]:
                 return f"singular_{k}"
-        return "closure"  # pragma: no cover - every status bit is named above
+        return "closure"  # pragma: no cover - a singular status has a sigma below its threshold
+
+    def status_reason(self, status: int, sigmas) -> str:
+        """:meth:`rejection_reason` of a solve whose status and sigma of N, A, B were kept (batches)."""
+        if status & (NOT_CONVERGED | LIMITS | WRONG_MODE):
+            return self.rejection_reason(status)
+        return self.singular_reason(sigmas)
 
     def solve_step(self, x_op: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray | None, tuple[int, int]]:
         """Motion checks: (joint vector or None when invalid, orientation signs), continued from ``guess``."""

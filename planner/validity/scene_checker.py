@@ -273,11 +273,36 @@ class SceneChecker:
                 rejections.pair(names[hit[0]], names[hit[1]])
 
     def is_valid_batch(self, X: np.ndarray) -> np.ndarray:
-        """Validity of each state, rows of ``X`` (n, n_op): the batched :meth:`is_valid`, (n,) bool."""
+        """Validity of each state, rows of ``X`` (n, n_op): :meth:`is_valid`'s verdicts and counts, (n,) bool.
+
+        One compiled loop over the states (:func:`planner.validity.fused.scene_states`); a
+        refused state is counted from what the loop kept of it. The shape poses left in the
+        buffer are those of the last state checked, not of the last valid one.
+        """
         X = np.asarray(X, dtype=float)
         if X.ndim != 2 or X.shape[1] != self.offsets[-1]:
             raise ValueError(f"X must have shape (n, {self.offsets[-1]}) (one flat state per row), got {X.shape}")
-        return np.array([self.is_valid(x) for x in X], dtype=bool)
+        if self.fused is None or self.static_violation is not None or self.static_contacts:
+            return np.array([self.is_valid(x) for x in X], dtype=bool)
+        X = np.ascontiguousarray(X)
+        verdicts, outs, sigmas, hits = self.fused.check_batch(X)
+        self.n_checks += len(X)
+        for s in np.flatnonzero(~verdicts).tolist():
+            verdicts[s] = self._count_batch_refusal(X[s], outs[s], sigmas[s], hits[s])
+        return verdicts
+
+    def _count_batch_refusal(self, x: np.ndarray, out: np.ndarray, sigmas: np.ndarray, hit: np.ndarray) -> bool:
+        """Count a state the compiled batch refused as :meth:`is_valid` would; returns its verdict (a state with
+        mesh pairs for fcl, or whose reason needs its own poses, is checked again by :meth:`_fused_verdict`)."""
+        k, status = int(out[0]), int(out[1])
+        if k >= 0:
+            name, rc, part = self._parts[k]
+            self.rejections.state(name, rc.status_reason(status, sigmas), x[part])
+            return False
+        if status == 1 and hit[0] >= 0 and self.max_clearance == 0.0:
+            self.count_collision(x, (int(hit[0]), int(hit[1])))
+            return False
+        return self._fused_verdict(x)
 
     def diagnose(self, x: np.ndarray) -> list[dict]:
         """Why each moving robot is valid or not at state ``x``: one dict per robot, every reason listed."""
