@@ -156,6 +156,11 @@ def single_state_rows(n: int, rng: np.random.Generator) -> list[dict]:
             checker.is_valid(states[0])  # compile, warm caches
             rows.append({"scene": "tripod-cell", "case": "tripod_a one state per call", "impl": impl, "mode": mode,
                          "per_state_us": per_call_us(checker.is_valid, states)})
+            if impl == "compiled":
+                batch = np.array(states)
+                checker.is_valid_batch(batch[:2])
+                rows.append({"scene": "tripod-cell", "case": "tripod_a is_valid_batch", "impl": impl, "mode": mode,
+                             "per_state_us": per_call_us(checker.is_valid_batch, [batch]) / len(batch)})
     return rows
 
 
