@@ -186,8 +186,10 @@ def edge_rows(n: int, rng: np.random.Generator) -> list[dict]:
     rows = []
     reference = checker_for(scene, "compiled", ["tripod_a"])
     edges = valid_edges(reference, n, rng, 0.2)
-    for impl in IMPLS:
-        checker = checker_for(scene, impl, ["tripod_a"])
+    for impl in (*IMPLS, "python walk"):
+        checker = checker_for(scene, impl if impl in IMPLS else "compiled", ["tripod_a"])
+        if impl == "python walk":  # the compiled states, walked state by state from Python (the previous path)
+            checker.walk = "python"
         subset = edges if impl != "numpy" else edges[: max(len(edges) // 10, 5)]
         checker.motion_valid(*subset[0])
         before = checker.n_motion_states
@@ -363,11 +365,11 @@ class _Distances:
 
 def print_rows(rows: list[dict]) -> None:
     timed = [r for r in rows if "per_state_us" in r]
-    head = f"{'scene':<16} {'case':<30} {'mode':<15} {'impl':<9} {'us/state':>9} {'states/s':>10}"
+    head = f"{'scene':<16} {'case':<30} {'mode':<15} {'impl':<11} {'us/state':>9} {'states/s':>10}"
     print(head)
     print("-" * len(head))
     for r in timed:
-        print(f"{r['scene']:<16} {r['case']:<30} {r['mode']:<15} {r['impl']:<9} {r['per_state_us']:>9.2f} "
+        print(f"{r['scene']:<16} {r['case']:<30} {r['mode']:<15} {r['impl']:<11} {r['per_state_us']:>9.2f} "
               f"{1e6 / r['per_state_us']:>10.0f}")
     print()
     for key in dict.fromkeys((r["case"], r["mode"]) for r in timed):

@@ -4,9 +4,10 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
-from planner import load_scene
+from planner import SceneChecker, load_scene
 from planner.geometry import derive_geometry
 from planner.validity import sweep_bound
 
@@ -60,3 +61,60 @@ def test_sweep_bound_bounds_every_point_and_is_tight_for_a_turn():
     turned[0, :3, :3] = Rotation.from_rotvec([0.0, 0.0, 0.3]).as_matrix()
     # a point 0.2 from the axis moves along a chord of 0.3 rad: 2 x 0.2 sin(0.15)
     assert math.isclose(sweep_bound(still, turned, np.array([0.2])), 0.4 * math.sin(0.15), rel_tol=1e-12)
+
+
+def _edges(checker, rng, n):
+    """n seeded edges: from a point of the robots' task motions (or a uniform state) to a random neighbour, some
+    short, some long, valid and not."""
+    from planner import task_vector
+
+    lo = np.concatenate([[r.bounds[lab][0] for lab in r.operational_labels] for r in checker.moving])
+    hi = np.concatenate([[r.bounds[lab][1] for lab in r.operational_labels] for r in checker.moving])
+    a_task = np.concatenate([task_vector(r, "start") for r in checker.moving])
+    b_task = np.concatenate([task_vector(r, "goal") for r in checker.moving])
+    edges = []
+    for k in range(n):
+        x0 = a_task + (b_task - a_task) * rng.uniform() if k % 3 else rng.uniform(lo, hi)
+        reach = (0.02, 0.1, 0.4)[k % 3] * (hi - lo)
+        edges.append((x0, np.clip(x0 + rng.uniform(-reach, reach), lo, hi)))
+    return edges
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in SCENES.glob("*.toml")))
+def test_the_compiled_edge_gives_the_python_walks_answer(name):
+    """On 60 seeded edges of every shipped scene: the compiled edge (one call) gives the Python walk's verdict, its
+    message (which state, why), the same motion counts and blocking pairs, and the same number of solved states."""
+    scene = load_scene(SCENES / name)
+    compiled, python = SceneChecker(scene), SceneChecker(scene)
+    assert compiled.walk == "compiled"
+    python.walk = "python"
+    answers = []
+    for a, b in _edges(compiled, np.random.default_rng(21), 60):
+        answer = compiled.motion_problem(a, b)
+        assert answer == python.motion_problem(a, b), (a, b)
+        answers.append(answer)
+    assert compiled.rejections.motions == python.rejections.motions
+    assert compiled.rejections.motion_pairs == python.rejections.motion_pairs
+    assert compiled.n_motion_states == python.n_motion_states
+    assert any(a is None for a in answers) or name == "tripod-octet.toml", answers
+    assert sum(compiled.rejections.motions.values()) > 0
+
+
+def test_both_walks_refuse_a_sign_change_between_checked_states():
+    """Started from a solution whose recorded signs of det A and det B are flipped, every step shows a sign change:
+    the compiled edge and the Python walk both refuse at the first step, as a singularity crossed."""
+    import dataclasses
+
+    scene = load_scene(SCENES / "tripod-cell.toml")
+    compiled, python = SceneChecker(scene, moving=["tripod_a"]), SceneChecker(scene, moving=["tripod_a"])
+    a, b = np.array([5.0, 30.0, 23.0]), np.array([6.0, 30.0, 24.0])
+    assert compiled.motion_problem(a, b) is None
+    answers = []
+    for checker, walk in ((compiled, compiled._compiled_edge), (python, python._python_edge)):
+        start = checker.solve_all(a)
+        flipped = [dataclasses.replace(s, det_signs=(-s.det_signs[0], -s.det_signs[1])) for s in start]
+        assert any(flipped[0].det_signs)
+        answers.append(walk(a, b, 5, flipped, 12))
+    assert answers[0] == answers[1]
+    assert "singularity is crossed" in answers[0] and answers[0].startswith("at 0.2000 ")
+    assert compiled.rejections.motions["singularity_crossed"] == python.rejections.motions["singularity_crossed"] == 1

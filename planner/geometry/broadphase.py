@@ -354,6 +354,12 @@ def world_touch(F, I, margin):
 
 
 @numba.njit(cache=True)
+def world_mesh_count(I):
+    """How many mesh pairs the last query left for fcl, as :meth:`CompiledWorld.mesh_count`."""
+    return I[I[_I0 + 15]]
+
+
+@numba.njit(cache=True)
 def world_hit(I):
     """The pair (rows; -1, -1 when none) of the smallest gap the last query found, as :meth:`CompiledWorld.hit`."""
     o = I[_I0 + 19]

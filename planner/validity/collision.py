@@ -174,6 +174,11 @@ class SceneCollision:
         pairs = self.world.contacts(groups=self.moving_names, max_pairs=100_000)
         return [p for p in pairs if p[0] not in moving and p[1] not in moving]
 
+    def activate_all(self) -> None:
+        """Check every pair again (a compiled query that follows needs no group choice)."""
+        if self.compiled is not None and self._active is not None:
+            self._activate(None)
+
     def _activate(self, groups: Collection[str] | None) -> None:
         key = None if groups is None else tuple(groups)
         if key != self._active:

@@ -25,15 +25,16 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from kinematics import attached_poses, link_poses, solve_within_kernel
+from kinematics import attached_poses, link_poses, solve_kernel, solve_within_kernel
 from kinematics import kernels as kn
 
-from ..geometry.broadphase import world_hit, world_poses, world_touch
+from ..geometry.broadphase import world_clearance, world_hit, world_mesh_count, world_poses, world_touch
+from .motion import sweep_bound
 
 COLUMNS = ("gf", "n_gf", "gi", "n_gi", "params", "guess", "x", "n_x", "info", "n_info", "lower", "upper",
            "cone_rx", "cone_ry", "cone_cos", "n_cones", "kind", "father", "placement", "var", "links", "n_links",
            "T_world_base", "scale", "shape_link", "T_link_shape", "n_shapes", "first_row", "first_op", "n_op",
-           "target")
+           "target", "radii")
 """Columns of the robot table: the address (or size) of each array a robot's part of the state check reads."""
 _C = {name: k for k, name in enumerate(COLUMNS)}
 _IK = kn.IK
@@ -62,7 +63,7 @@ def _ints(address, shape):
 def _robot_part(x, r, P):
     """One robot (its table row ``r``): solve (limits before measures), poses into P's rows. Returns 0 or the
     kernel status (S_LIMITS alone: solved but out of a limit)."""
-    n_x, n_links, n_shapes, n_cones, n_op = r[7], r[21], r[26], r[15], r[29]
+    n_x, n_cones, n_op = r[7], r[15], r[29]
     target = _floats(r[30], (n_op,))
     for a in range(n_op):
         target[a] = x[r[28] + a]
@@ -73,13 +74,20 @@ def _robot_part(x, r, P):
                                  _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,)))
     if status != 0:
         return status
+    _pose(q, r, P)
+    return 0
+
+
+@numba.njit(cache=True)
+def _pose(q, r, P):
+    """Robot row ``r``'s shape poses at joint vector q into its rows of P."""
+    n_links, n_shapes = r[21], r[26]
     T = _floats(r[20], (n_links, 4, 4))
     link_poses(q, _ints(r[16], (n_links,)), _ints(r[17], (n_links,)), _floats(r[18], (n_links, 4, 4)),
                _ints(r[19], (n_links, 6)), T)
     first = r[27]
     attached_poses(T, _floats(r[22], (4, 4)), _floats(r[23], (1,))[0], _ints(r[24], (n_shapes,)),
                    _floats(r[25], (n_shapes, 4, 4)), P[first:first + n_shapes])
-    return 0
 
 
 @numba.njit(cache=True)
@@ -143,17 +151,19 @@ class FusedStates:
         pose_args: Robot name -> (T_world_base (4, 4), scale, shape links (n,), T_link_shape (n, 4, 4)).
         first_rows: Robot name -> its first row in the world's pose rows.
         F, I: The compiled collision world's arrays.
+        radii: Robot name -> the bounding radius of each of its shapes, (n_shapes,) (the sweep bound's).
     """
 
-    def __init__(self, parts, pose_args, first_rows: dict[str, int], F: np.ndarray, I: np.ndarray) -> None:
+    def __init__(self, parts, pose_args, first_rows: dict[str, int], F: np.ndarray, I: np.ndarray,
+                 radii: dict[str, np.ndarray]) -> None:
         self.F, self.I = F, I
         self._held = []  # every array whose address is in the table, kept alive here
-        rows = [self._row(name, rc, part, pose_args[name], first_rows[name]) for name, rc, part in parts]
+        rows = [self._row(name, rc, part, pose_args[name], first_rows[name], radii) for name, rc, part in parts]
         self.table = np.array(rows, dtype=np.int64).reshape(len(rows), len(COLUMNS))
         self.out = np.zeros(2, dtype=np.int64)
         """After :meth:`check`: (robot index, status) of the robot that failed, or (-1, the world's verdict)."""
 
-    def _row(self, name, rc, part: slice, pose, first_row: int) -> np.ndarray:
+    def _row(self, name, rc, part: slice, pose, first_row: int, radii) -> np.ndarray:
         T_world_base, scale, shape_link, T_link_shape = pose
         chain = rc.chain
         arrays = {"gf": rc.kernels.gf, "gi": rc.kernels.gi, "params": rc.params, "guess": rc.x_ref, "x": rc._x,
@@ -161,7 +171,8 @@ class FusedStates:
                   "cone_ry": rc.cone_ry, "cone_cos": rc.cone_cos, "kind": chain.kind, "father": chain.father,
                   "placement": chain.placement, "var": chain.var, "links": chain.poses_into(rc.x_ref),
                   "T_world_base": T_world_base, "scale": np.array([scale]), "shape_link": shape_link,
-                  "T_link_shape": T_link_shape, "target": np.zeros(part.stop - part.start)}
+                  "T_link_shape": T_link_shape, "target": np.zeros(part.stop - part.start),
+                  "radii": np.ascontiguousarray(radii[name], dtype=float)}
         row = np.zeros(len(COLUMNS), dtype=np.int64)
         for key, a in arrays.items():
             expected = np.float64 if key not in ("gi", "cone_rx", "cone_ry", "kind", "father", "var",
@@ -189,3 +200,222 @@ class FusedStates:
     def check(self, x: np.ndarray) -> bool:
         """:func:`scene_state` at ``x`` (contiguous float64); see :attr:`out` for why it failed."""
         return scene_state(x, self.table, self.F, self.I, self.out)
+
+
+# -- one compiled call per edge ------------------------------------------------------------------
+EDGE_VALID, EDGE_FALLBACK = 0, 1
+"""Outcomes of :func:`scene_edge`: the walk accepted every state; a query left mesh pairs for fcl (walk in Python)."""
+RAKE_STATE, RAKE_COLLISION, START_BLOCKED, WALK_STATE, WALK_SINGULARITY, WALK_BLOCKED, NOT_CERTIFIED = range(2, 9)
+"""Where and why :func:`scene_edge` refused the motion (the messages are made in Python from these)."""
+_UNDECIDED = kn.S_NOT_CONVERGED | kn.S_WRONG_MODE | kn.S_FALSE_ROOT
+_LIMITS = kn.S_LIMITS
+_DET_A, _DET_B = kn.I_DET_A, kn.I_DET_B
+
+
+@numba.njit(cache=True)
+def _edge_solve(x, r, guess, q):
+    """Robot row ``r`` at the flat state x, continued from ``guess``, into q: the kernel's status, S_LIMITS added
+    for a solution out of the limits (tested after the measures, as the motion rules read the working mode)."""
+    n_x, n_cones, n_op = r[7], r[15], r[29]
+    target = _floats(r[30], (n_op,))
+    for a in range(n_op):
+        target[a] = x[r[28] + a]
+    info = _floats(r[8], (r[9],))
+    status = solve_kernel(target, guess, _floats(r[4], (_N_PARAMS,)), q, info, _IK, _floats(r[0], (r[1],)),
+                          _ints(r[2], (r[3],)))
+    if status == 0 and kn_limit(q, _floats(r[10], (n_x,)), _floats(r[11], (n_x,)), _ints(r[12], (n_cones,)),
+                                _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,))):
+        status = _LIMITS
+    return status
+
+
+@numba.njit(cache=True)
+def kn_limit(q, lo, hi, cone_rx, cone_ry, cone_cos):
+    """Whether q is out of [lo, hi] (bounds with their slack) or a cone."""
+    for i in range(q.shape[0]):
+        if q[i] < lo[i] or q[i] > hi[i]:
+            return True
+    for j in range(cone_rx.shape[0]):
+        if np.cos(q[cone_rx[j]]) * np.cos(q[cone_ry[j]]) < cone_cos[j]:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def _at(a, b, t, x):
+    for i in range(x.shape[0]):
+        x[i] = a[i] + t * (b[i] - a[i])
+
+
+@numba.njit(cache=True)
+def _clearance(F, I, cap, accuracy):
+    """The walk's clearance bound (:meth:`SceneChecker.clearance_bound`), or -1 when mesh pairs are left for fcl."""
+    d = world_clearance(F, I, cap, accuracy)
+    if d > 0.0 and world_mesh_count(I) > 0:
+        return -1.0
+    return max(0.0, min(d, cap))
+
+
+@numba.njit(cache=True)
+def _rake(a, b, n, rake, table, F, I, X0, Q, x, counts, res):
+    """The rake of :meth:`SceneChecker.motion_problem`: 0 when no raked state certainly fails, else its outcome."""
+    P = world_poses(F, I)
+    for k in rake:
+        counts[0] += 1
+        t = k / n
+        _at(a, b, t, x)
+        decided = True
+        for i in range(table.shape[0]):
+            r = table[i]
+            q = Q[i, :r[7]]
+            status = _edge_solve(x, r, X0[i, :r[7]], q)
+            if status & _UNDECIDED:
+                decided = False
+                break
+            if status != 0:
+                res[0], res[1], res[2] = RAKE_STATE, i, k
+                return RAKE_STATE
+            _pose(q, r, P)
+        if decided:
+            verdict = world_touch(F, I, 0.0)
+            if verdict < 0:
+                return EDGE_FALLBACK
+            if verdict == 1:
+                res[0], res[2] = RAKE_COLLISION, k
+                return RAKE_COLLISION
+    return 0
+
+
+@numba.njit(cache=True)
+def _first_steps(a, b, n, table, P, X, Q, x, kept, sweep_step):
+    """How many even steps the walk starts from (:meth:`_SegmentWalk.steps`)."""
+    if n < 2:
+        return n
+    _at(a, b, 1.0 / n, x)
+    sweep = 0.0
+    for i in range(table.shape[0]):
+        r = table[i]
+        q = Q[i, :r[7]]
+        if _edge_solve(x, r, X[i, :r[7]], q) != 0:
+            return n
+        _pose(q, r, P)
+        first, n_shapes = r[27], r[26]
+        sweep = max(sweep, sweep_bound(kept[first:first + n_shapes], P[first:first + n_shapes],
+                                       _floats(r[31], (n_shapes,))))
+    return n * max(1, int(min(np.ceil(sweep / sweep_step), 256.0)))
+
+
+@numba.njit(cache=True)
+def _walk_step(a, b, t, depth, table, F, I, X, S, Q, SQ, kept, x, state, settings, res, resf):
+    """One step of the walk (:meth:`_SegmentWalk.step`): -1 accept, -2 halve, else the refusal's outcome."""
+    max_depth, sweep_step, cap, accuracy = settings[0], settings[1], settings[2], settings[3]
+    P = world_poses(F, I)
+    _at(a, b, t, x)
+    for i in range(table.shape[0]):
+        r = table[i]
+        q = Q[i, :r[7]]
+        if _edge_solve(x, r, X[i, :r[7]], q) != 0:
+            res[0], res[1] = WALK_STATE, i
+            return WALK_STATE
+        info = _floats(r[8], (r[9],))
+        SQ[i, 0], SQ[i, 1] = int(info[_DET_A]), int(info[_DET_B])
+        for c in range(2):
+            if S[i, c] != 0 and SQ[i, c] != 0 and S[i, c] != SQ[i, c]:
+                res[0], res[1] = WALK_SINGULARITY, i
+                return WALK_SINGULARITY
+    first_sweep, second_sweep = 0.0, 0.0
+    for i in range(table.shape[0]):
+        r = table[i]
+        _pose(Q[i, :r[7]], r, P)
+        first, n_shapes = r[27], r[26]
+        s = sweep_bound(kept[first:first + n_shapes], P[first:first + n_shapes], _floats(r[31], (n_shapes,)))
+        if s > first_sweep:
+            first_sweep, second_sweep = s, first_sweep
+        elif s > second_sweep:
+            second_sweep = s
+    sweep = first_sweep + second_sweep  # two robots may move towards each other
+    if first_sweep > sweep_step and depth < max_depth:
+        return -2
+    d = _clearance(F, I, cap, accuracy)
+    if d < 0.0:
+        return EDGE_FALLBACK
+    if d <= 0.0:
+        res[0] = WALK_BLOCKED
+        return WALK_BLOCKED
+    if not sweep < state[0] + d:
+        if depth < max_depth:
+            return -2
+        res[0], resf[1], resf[2], resf[3] = NOT_CERTIFIED, sweep, state[0], d
+        return NOT_CERTIFIED
+    n_rows = kept.shape[0]
+    for i in range(n_rows):
+        for u in range(4):
+            for v in range(4):
+                kept[i, u, v] = P[i, u, v]
+    for i in range(table.shape[0]):
+        for j in range(table[i, 7]):
+            X[i, j] = Q[i, j]
+        S[i, 0], S[i, 1] = SQ[i, 0], SQ[i, 1]
+    state[0] = d
+    return -1
+
+
+@numba.njit(cache=True)
+def scene_edge(a, b, n, rake, table, F, I, X, S, settings, counts, res, resf):
+    """The motion a -> b of :meth:`SceneChecker.motion_problem` after its start, in one call, with early exit.
+
+    Args:
+        a, b: The flat start and end states, (n_op_total,).
+        n: Even steps of the operational step.
+        rake: The raked step indices (:func:`planner.validity.rake_order`).
+        table, F, I: As :func:`scene_state`.
+        X: (n_robots, max n_x): each robot's start solution in, its last accepted solution out.
+        S: (n_robots, 2) int: the start's signs of det A, det B in, the last accepted ones out.
+        settings: (max_depth, sweep_step, clearance cap, clearance accuracy).
+        counts: (1,) int: states solved (raked and walked) are added.
+        res: (3,) int: (outcome, robot, raked step index) of a refusal.
+        resf: (4,) float: (fraction t, sweep, d0, d1) of a refusal.
+
+    Returns:
+        :data:`EDGE_VALID`, :data:`EDGE_FALLBACK` or the refusal's outcome.
+    """
+    m = a.shape[0]
+    x = np.empty(m)
+    Q = np.empty_like(X)
+    SQ = np.zeros_like(S)
+    res[0], res[1], res[2] = EDGE_VALID, -1, -1
+    outcome = _rake(a, b, n, rake, table, F, I, X, Q, x, counts, res)
+    if outcome != 0:
+        return outcome
+    P = world_poses(F, I)
+    for i in range(table.shape[0]):
+        _pose(X[i, :table[i, 7]], table[i], P)
+    kept = P.copy()
+    state = np.empty(1)
+    state[0] = _clearance(F, I, settings[2], settings[3])
+    if state[0] < 0.0:
+        return EDGE_FALLBACK
+    if state[0] <= 0.0:
+        res[0] = START_BLOCKED
+        return START_BLOCKED
+    steps = _first_steps(a, b, n, table, P, X, Q, x, kept, settings[1])
+    ts, depths = np.empty(steps + int(settings[0]) + 2), np.empty(steps + int(settings[0]) + 2, dtype=np.int64)
+    top = 0
+    for k in range(steps, 0, -1):
+        ts[top], depths[top] = k / steps, 0
+        top += 1
+    prev_t = 0.0
+    while top > 0:
+        t, depth = ts[top - 1], depths[top - 1]
+        counts[0] += 1
+        outcome = _walk_step(a, b, t, depth, table, F, I, X, S, Q, SQ, kept, x, state, settings, res, resf)
+        if outcome == -2:
+            ts[top], depths[top] = 0.5 * (prev_t + t), depth + 1
+            top += 1
+        elif outcome != -1:
+            resf[0] = t
+            return outcome
+        else:
+            top -= 1
+            prev_t = t
+    return EDGE_VALID

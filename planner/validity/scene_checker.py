@@ -28,6 +28,12 @@ one found in the working mode and invalid there is a state the walk refuses too,
 colliding motion is refused after a few states. Then the walk runs from the start, with
 as many even steps as its first step's sweep asks (more than the operational step when
 links move fast), each halved where the rules above ask.
+
+With the compiled kinematics and collisions, the rake and the walk run in one compiled
+call per motion (:func:`planner.validity.fused.scene_edge`), which stops at the first
+refusal and hands back which state and why, so the answer, its message and the counts are
+the Python walk's (``walk = "python"`` selects that one); a motion whose queries come near
+a mesh is walked in Python, where fcl decides.
 """
 
 from __future__ import annotations
@@ -40,7 +46,8 @@ from kinematics import attached_poses
 
 from ..geometry import Clearance, RobotGeometry, derive_geometry
 from ..scene import Scene, rest_configuration
-from .collision import SceneCollision
+from . import fused as edge
+from .collision import CLEARANCE_ACCURACY, SceneCollision
 from .fused import FusedStates
 from .motion import RAKE, REFINE, bisect_walk, certify_step, rake_order, sweep_bound
 from .rejections import Rejections
@@ -120,7 +127,11 @@ class SceneChecker:
                        for i, r in enumerate(self.moving)]  # the hot loop's lookups, done once
         if backend == "compiled" and self.collision.compiled is not None and self.moving:
             self.fused = FusedStates(self._parts, self._pose_args, {n: s.start for n, s in self._rows.items()},
-                                     self.collision.compiled.F, self.collision.compiled.I)
+                                     self.collision.compiled.F, self.collision.compiled.I,
+                                     {n: g.bounding_radii for n, g in self.geometry.items()})
+        self.walk = "compiled" if self.fused is not None else "python"
+        """How motions are walked: "compiled" (one call per edge, :func:`planner.validity.fused.scene_edge`) or
+        "python" (state by state; the reference of the tests and the benchmarks' baseline)."""
         self.n_checks = 0
         self.n_motion_checks = 0
         self.n_motion_states = 0
@@ -390,6 +401,15 @@ class SceneChecker:
                 self.rejections.motion("state")
                 return f"at 0: {s.problem}"
         n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
+        if self.walk == "compiled" and self.static_violation is None and not self.static_contacts:
+            outcome = self._compiled_edge(a, b, n, start, max_depth)
+            if outcome is not _PYTHON:
+                return outcome
+        return self._python_edge(a, b, n, start, max_depth)
+
+    def _python_edge(self, a: np.ndarray, b: np.ndarray, n: int, start: list[JointSolution],
+                     max_depth: int) -> str | None:
+        """The rake and the walk of :meth:`motion_problem` state by state from Python (counted)."""
         problem = self._rake(a, b, n, start)
         if problem is not None:
             return problem
@@ -401,8 +421,59 @@ class SceneChecker:
         if problem is not None:
             self.rejections.motion(walk.reason)
             return problem
+        return self._branch_problem(b, walk.x)
+
+    def _compiled_edge(self, a: np.ndarray, b: np.ndarray, n: int, start: list[JointSolution],
+                       max_depth: int) -> str | None | object:
+        """The rake and the walk of :meth:`motion_problem` in one compiled call; the same answer and counts, or
+        ``_PYTHON`` when a query left mesh pairs for fcl (then the Python walk decides, from the start)."""
+        X = np.zeros((len(start), max(len(s.x) for s in start)))
+        for i, s in enumerate(start):
+            X[i, :len(s.x)] = s.x
+        S = np.array([s.det_signs for s in start], dtype=np.int64).reshape(len(start), 2)
+        settings = np.array([max_depth, self.sweep_step, self.clearance_cap, CLEARANCE_ACCURACY])
+        counts, res, resf = np.zeros(1, dtype=np.int64), np.zeros(3, dtype=np.int64), np.zeros(4)
+        self.collision.activate_all()
+        outcome = edge.scene_edge(a, b, n, np.array(rake_order(n, RAKE), dtype=np.int64), self.fused.table,
+                                  self.fused.F, self.fused.I, X, S, settings, counts, res, resf)
+        if outcome == edge.EDGE_FALLBACK:
+            return _PYTHON
+        self.n_motion_states += int(counts[0])
+        if outcome == edge.EDGE_VALID:
+            return self._branch_problem(b, [X[i, :len(s.x)].copy() for i, s in enumerate(start)])
+        return self._edge_refusal(a, b, n, outcome, res, resf, X, start, max_depth)
+
+    def _edge_refusal(self, a, b, n, outcome, res, resf, X, start, max_depth) -> str:
+        """The message and count of a refusal by :func:`~planner.validity.fused.scene_edge` (the Python walk's)."""
+        i = int(res[1])
+        if outcome == edge.RAKE_STATE or outcome == edge.RAKE_COLLISION:
+            t = int(res[2]) / n
+        elif outcome == edge.START_BLOCKED:
+            self.rejections.motion("clearance" if self.max_clearance > 0.0 else "collision")
+            return "at 0: collision" if self.max_clearance == 0.0 else "at 0: closer than the clearance"
+        else:
+            t = float(resf[0])
+        x = a + t * (b - a)
+        if outcome in (edge.RAKE_STATE, edge.WALK_STATE):
+            name, rc, part = self._parts[i]
+            guess = start[i].x if outcome == edge.RAKE_STATE else X[i, :len(start[i].x)].copy()
+            self.rejections.motion("state")
+            return f"at {t:.4f} of the segment: {name}: {rc.solve(np.ascontiguousarray(x[part]), guess).problem}"
+        if outcome == edge.WALK_SINGULARITY:
+            self.rejections.motion("singularity_crossed")
+            return (f"at {t:.4f} of the segment: {self._parts[i][0]}: det A or det B changes sign: a singularity "
+                    "is crossed")
+        if outcome == edge.NOT_CERTIFIED:
+            self.rejections.motion("not_certified")
+            return f"at {t:.4f} of the segment: {certify_step(resf[1], resf[2], resf[3], max_depth, max_depth)}"
+        reason, what = self.blocked()  # RAKE_COLLISION, WALK_BLOCKED: the buffer holds that state's poses
+        self.rejections.motion(reason)
+        return f"at {t:.4f} of the segment: {what}"
+
+    def _branch_problem(self, b: np.ndarray, continued: list[np.ndarray]) -> str | None:
+        """Why the solutions continued to the end ``b`` differ from a fresh solve there (counted), or None."""
         fresh = self.solve_all(b)
-        for nm, s, q in zip(self._moving_names, fresh, walk.x, strict=True):
+        for nm, s, q in zip(self._moving_names, fresh, continued, strict=True):
             if not s.converged or not self.checkers[nm].same_branch(s.x, q):
                 self.rejections.motion("branch_jump")
                 return f"{nm}: the solution continued along the segment differs from a fresh solve at its end"
@@ -463,6 +534,10 @@ class SceneChecker:
             seg = (b - a)[self.offsets[i]:self.offsets[i + 1]] / scale
             d = max(d, float(np.linalg.norm(seg)))
         return d
+
+
+_PYTHON = object()
+"""What the compiled edge answers when the Python walk must decide."""
 
 
 class _SegmentWalk:
