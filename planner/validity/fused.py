@@ -223,14 +223,14 @@ def _edge_solve(x, r, guess, q):
     info = _floats(r[8], (r[9],))
     status = solve_kernel(target, guess, _floats(r[4], (_N_PARAMS,)), q, info, _IK, _floats(r[0], (r[1],)),
                           _ints(r[2], (r[3],)))
-    if status == 0 and kn_limit(q, _floats(r[10], (n_x,)), _floats(r[11], (n_x,)), _ints(r[12], (n_cones,)),
-                                _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,))):
+    if status == 0 and _out_of_limits(q, _floats(r[10], (n_x,)), _floats(r[11], (n_x,)),
+                                      _ints(r[12], (n_cones,)), _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,))):
         status = _LIMITS
     return status
 
 
 @numba.njit(cache=True)
-def kn_limit(q, lo, hi, cone_rx, cone_ry, cone_cos):
+def _out_of_limits(q, lo, hi, cone_rx, cone_ry, cone_cos):
     """Whether q is out of [lo, hi] (bounds with their slack) or a cone."""
     for i in range(q.shape[0]):
         if q[i] < lo[i] or q[i] > hi[i]:
