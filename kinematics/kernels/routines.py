@@ -346,6 +346,12 @@ def checks_step(gf_p, gi_p, wf_p, wi_p, x_p, params_p, info_p, cur):
         info[L.I_LIMITS_OK] = np.nan
         return L.S_NOT_CONVERGED | (L.S_FALSE_ROOT if weld >= 0 else 0)
     info[L.I_CONVERGED] = 1.0
+    return measured_within_limits(x, params, info, gf, gi, wf, wi, cur)
+
+
+@_glue
+def measured_within_limits(x, params, info, gf, gi, wf, wi, cur):
+    """At a converged x: the measures and signature (when params ask), then the robot's limits; the status bits."""
     status = 0
     if params[L.P_MEASURE] == 0.0:
         fill(info, L.I_SIGMA_N, L.I_MODE_ENTRY + 1, np.nan)
@@ -425,7 +431,7 @@ def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_
     """
     wf, wi = workspace(gi)
     cur = solved_from(target, guess, params, x_out, mode, gf, gi, wf, wi)
-    quick = params.copy()
+    quick = params.copy()  # convergence and false roots only: the measures wait for the limits
     quick[L.P_MEASURE], quick[L.P_CHECK_LIMITS] = 0.0, 0.0
     status = call_step(gi[L.G_CHECKS], gf, gi, wf, wi, x_out, quick, info, cur)
     if status != 0:
@@ -434,7 +440,9 @@ def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_
     if code >= 0:
         info[L.I_LIMIT], info[L.I_LIMITS_OK] = code, 0.0
         return L.S_LIMITS
-    return call_step(gi[L.G_CHECKS], gf, gi, wf, wi, x_out, params, info, cur)
+    # the quick check left these as for no measures: back to solve's starting values
+    info[L.I_IN_MODE], info[L.I_MODE_ENTRY], info[L.I_LIMITS_OK] = 0.0, -1.0, 0.0
+    return measured_within_limits(x_out, params, info, gf, gi, wf, wi, cur)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
