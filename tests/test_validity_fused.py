@@ -48,7 +48,8 @@ def test_fused_states_give_the_separate_calls_verdicts_and_counts(name, moving):
 def test_limits_are_tested_before_the_measures_in_the_documented_order(name):
     """On 400 seeded uniform states of every moving robot: the solve with the limits first gives the full solve's
     verdict and joints, and the reason STATE_ORDER names (closure, limits, working mode, singular) from the full
-    solve's status and the limits; a state out of its limits carries no measures, one within them the full solve's info entry for entry."""
+    solve's status and the limits; a state out of its limits carries no measures, one within them the full
+    solve's info entry for entry."""
     checker = SceneChecker(load_scene(SCENES / name))
     states = _uniform(checker, np.random.default_rng(7), 400)
     seen = set()
