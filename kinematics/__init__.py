@@ -79,7 +79,7 @@ __all__ = [
     "working_mode", "BoundModel", "ModelTable", "ParameterSlot", "Row", "Topology", "ParametricModel",
     "BOUNDS", "MAX_COUNT", "MAX_FILE_BYTES", "MAX_NESTING", "MAX_STRING", "Bound", "is_finite", "out_of_bounds",
     "structure_problem", "solve_forward", "solve_inverse", "Mode", "ModeSet", "assembly_modes", "working_modes",
-    "ReferenceMovedWarning", "ReferenceShift", "reference_shift",
+    "ReferenceMovedWarning", "ReferenceShift", "reference_shift", "guard_linked_cache",
 ]
 
 # The symbolic layer (sympy) and the numeric layer (compiled kernels, solvers, velocities,
@@ -90,6 +90,7 @@ _LAZY = {
     "Kernels": "kernels.runtime", "load_kernels": "kernels.runtime",
     "Chain": "kernels.chain", "attached_poses": "kernels.chain", "link_poses": "kernels.chain",
     "solve_kernel": "kernels.runtime", "solve_within_kernel": "kernels.runtime",
+    "guard_linked_cache": "kernels.cache",
     "Solution": "motion.solvers", "WorkingMode": "motion.solvers",
     "check_configuration": "motion.solvers", "forward_kinematics": "motion.modes",
     "inverse_kinematics": "motion.modes", "working_mode": "motion.solvers",

@@ -42,7 +42,7 @@ wherever those are square, which is what :mod:`kinematics.analysis.singularity` 
 
 from __future__ import annotations
 
-from .cache import MODEL_SOURCES, CacheState, cache_key, cache_root, prepare, topology_cache
+from .cache import MODEL_SOURCES, CacheState, cache_key, cache_root, guard_linked_cache, prepare, topology_cache
 from .generator import GENERATOR, GENERATOR_VERSION, generate_kernel_source, generate_twin_source
 from .layout import (
     DEFAULT_MAX_ITER,
@@ -70,6 +70,7 @@ from .layout import (
     P_MAX_ITER,
     P_MAX_STEP,
     P_MEASURE,
+    P_SEED,
     P_TH_A,
     P_TH_B,
     P_TH_N,
@@ -88,9 +89,9 @@ __all__ = [
     "GENERATOR_VERSION", "IK", "I_CONVERGED", "I_DET_A", "I_DET_B", "I_FALSE_ROOT", "I_IN_MODE",
     "I_ITERATIONS", "I_LIMIT", "I_LIMITS_OK", "I_MODE_ENTRY", "I_RESIDUAL", "I_SIGMA_A", "I_SIGMA_B",
     "I_SIGMA_N", "I_SIGNATURE", "KernelStructure", "Kernels", "MEASURE", "MODEL_SOURCES", "N_PARAMS",
-    "P_CHECK_LIMITS", "P_MAX_ITER", "P_MAX_STEP", "P_MEASURE", "P_TH_A", "P_TH_B", "P_TH_N", "P_TOL",
+    "P_CHECK_LIMITS", "P_MAX_ITER", "P_MAX_STEP", "P_MEASURE", "P_SEED", "P_TH_A", "P_TH_B", "P_TH_N", "P_TOL",
     "S_FALSE_ROOT", "S_LIMITS", "S_NOT_CONVERGED", "S_SINGULAR", "S_WRONG_MODE", "build_structure",
-    "cache_key", "cache_root", "generate_kernel_source", "generate_twin_source", "load_kernels",
+    "cache_key", "cache_root", "generate_kernel_source", "generate_twin_source", "guard_linked_cache", "load_kernels",
     "numpy_eliminate", "numpy_sigma", "numpy_signature", "orientation_flip", "prepare", "topology_cache",
 ]
 

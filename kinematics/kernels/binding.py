@@ -4,7 +4,7 @@ Everything the compiled routines need of one geometry, computed once (a millisec
 two, numpy): the geometry vector p, the scaling D_r, D_c, the joint limits and cones, the
 IK, FK and N blocks with the N blocks' generic ranks and pivots, the orientation of O at
 the reference (``FLIP``, ``O_REF``), the reference working-mode signature, the
-geometry's trivial rows, the layout of the workspaces of one solve, and the addresses of
+geometry's trivial rows, its closed-form legs (:mod:`kinematics.kernels.legs`), the layout of the workspaces of one solve, and the addresses of
 the topology's compiled ``fj`` and ``weld`` and of the shared compiled steps. Laid out
 by :mod:`kinematics.kernels.layout`.
 """
@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout as L
+from .legs import leg_tables
 from .reference import numpy_eliminate, numpy_signature, orientation_flip
 from .structure import KernelStructure, build_structure
 
@@ -49,7 +50,7 @@ def _padded(blocks, which: int) -> tuple[np.ndarray, np.ndarray]:
     return out, n
 
 
-def _int_arrays(st: KernelStructure, ref_sig: np.ndarray) -> list[np.ndarray]:
+def _int_arrays(st: KernelStructure, ref_sig: np.ndarray, legs: np.ndarray) -> list[np.ndarray]:
     """The arrays of :data:`layout.GI_ARRAYS`, in order."""
     arrays: list[np.ndarray] = [np.array(st.active, dtype=np.int64), np.array(st.passive, dtype=np.int64),
                                 np.array(st.operational, dtype=np.int64)]
@@ -60,7 +61,7 @@ def _int_arrays(st: KernelStructure, ref_sig: np.ndarray) -> list[np.ndarray]:
     piv, _ = _padded([(p,) for p in st.n_block_pivots], 0)
     arrays += [np.array(st.n_block_ranks, dtype=np.int64), piv, ref_sig.astype(np.int64),
                np.array([c[0] for c in st.cones], dtype=np.int64), np.array([c[1] for c in st.cones], dtype=np.int64),
-               np.array(st.trivial, dtype=np.int64)]
+               np.array(st.trivial, dtype=np.int64), legs]
     return arrays
 
 
@@ -76,6 +77,7 @@ def _scratch_shapes(st: KernelStructure, n_weld: int) -> dict[str, tuple[int, in
         "F": (1, 2, st.n_rows), "J": (2, st.n_rows, st.n_x), "WN": (2, mb, mb), "VN": (1, 3, max(mb, st.n_x)),
         "O": (1, st.n_rows, max(k, 1)), "A": (1, k, n_op), "B": (1, k, n_a),
         "WM": (6, mm, mm), "VM": (1, 2, mv2), "WV": (1, 1, max(n_weld, 1)), "SCALARS": (1, 1, 4),
+        "QP": (1, 1, L.N_PARAMS),
         "IM": (1, 3, mv2),
     }
 
@@ -132,8 +134,9 @@ def bind(model, analysis, addresses: dict[str, int]) -> Binding:
     ref_sig = numpy_signature(st, J_ref, A_ref, B_ref)
     O_ref_out = O_ref if st.n_redundant and O_ref.size else np.zeros((1, 1))
     cones = st.cones
+    leg_ints, leg_floats = leg_tables(model, tuple(st.operational), tuple(model.idle))
     floats = [model.p, np.array(st.row_scale), np.array(st.col_scale), np.array(st.lower), np.array(st.upper),
-              np.array([c[2] for c in cones], dtype=float), np.ascontiguousarray(O_ref_out, dtype=float)]
+              np.array([c[2] for c in cones], dtype=float), np.ascontiguousarray(O_ref_out, dtype=float), leg_floats]
     n_weld = len(model.table.welds)
     scratch, len_wf, len_wi = _scratch_layout(_scratch_shapes(st, n_weld))
     scalars = {
@@ -143,5 +146,5 @@ def bind(model, analysis, addresses: dict[str, int]) -> Binding:
         L.G_WELD: addresses["weld"], L.G_NEWTON: addresses["newton_step"], L.G_CHECKS: addresses["checks_step"],
         L.G_ELIMINATE: addresses["elimination_step"], L.G_REDUNDANT: addresses["redundant_step"], **scratch,
     }
-    gf, gi = _pack(st, _int_arrays(st, ref_sig), floats, scalars)
+    gf, gi = _pack(st, _int_arrays(st, ref_sig, leg_ints), floats, scalars)
     return Binding(st, gf, gi, ref_sig)

@@ -423,6 +423,39 @@ def compiled_cfunc(py_func, signature, sources: str, what: str, **options):
         return fn
 
 
+LINKED_SUFFIX = ".parakin-linked.json"
+"""Suffix of the stamp that records which shared sources a module's numba cache was compiled against."""
+
+
+def guard_linked_cache(py_func) -> None:
+    """Discard the numba cache of ``py_func``'s module when the shared routines changed since it was written.
+
+    numba keys a cached function by its own file only, but a function calling the shared
+    routines carries their machine code: after the routines change, it would keep running
+    the old ones. A stamp next to the module's numba files records :func:`shared_sources`;
+    when it differs (or is missing) every numba file of that module is deleted, to be
+    compiled again. Call it at the import of such a module, before its functions run.
+    """
+    from numba.core.caching import FunctionCache
+
+    cache_path = Path(FunctionCache(py_func).cache_path)
+    stem = Path(py_func.__code__.co_filename).stem
+    stamp = cache_path / f"{stem}{LINKED_SUFFIX}"
+    sources = shared_sources()
+    with _lock:
+        try:
+            if json.loads(stamp.read_text(encoding="utf-8")).get("sources") == sources:
+                return
+        except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+            pass
+        for f in cache_path.glob(f"{stem}.*.nb[ic]"):
+            with contextlib.suppress(OSError):
+                f.unlink()
+        with contextlib.suppress(OSError):
+            cache_path.mkdir(parents=True, exist_ok=True)
+            write_atomic(stamp, json.dumps({"sources": sources}).encode("utf-8"))
+
+
 def shared_sources() -> str:
     """sha256 of the sources of the shared compiled code (:data:`SHARED_SOURCES`)."""
     return _sources_hash(SHARED_SOURCES)

@@ -22,42 +22,35 @@ _BASE, _R, _P, _U, _S, _MOBILE = 0, 1, 2, 3, 4, 5
 _KIND = {JointKind.R: _R, JointKind.P: _P, JointKind.U: _U, JointKind.S: _S}
 
 
-@numba.njit
-def _rot(axis, a, M):
-    c, s = math.cos(a), math.sin(a)
-    for i in range(3):
-        for j in range(3):
-            M[i, j] = 1.0 if i == j else 0.0
-    if axis == 0:
-        M[1, 1], M[1, 2], M[2, 1], M[2, 2] = c, -s, s, c
-    elif axis == 1:
-        M[0, 0], M[0, 2], M[2, 0], M[2, 2] = c, s, -s, c
-    else:
-        M[0, 0], M[0, 1], M[1, 0], M[1, 1] = c, -s, s, c
+@numba.njit(inline="always")
+def _turn(T, i, axis, angle):
+    """T[i, :3, :3] <- T[i, :3, :3] @ R_axis(angle), in place; nothing at angle 0 (idle angles, unused axes).
 
-
-@numba.njit
-def _turn(J, axis, angle, R, W):
-    """J[:3, :3] <- J[:3, :3] @ R_axis(angle) (R and W are scratch)."""
-    _rot(axis, angle, R)
+    Arrays are indexed in full (``T[i, a, b]``, never ``T[i]``): a view costs two atomic
+    reference-count updates, more than the arithmetic of a turn.
+    """
+    if angle == 0.0:
+        return
+    c, s = math.cos(angle), math.sin(angle)
+    p, q = (1, 2) if axis == 0 else ((2, 0) if axis == 1 else (0, 1))
     for a in range(3):
-        for b in range(3):
-            W[a, b] = J[a, 0] * R[0, b] + J[a, 1] * R[1, b] + J[a, 2] * R[2, b]
-    for a in range(3):
-        for b in range(3):
-            J[a, b] = W[a, b]
+        u, v = T[i, a, p], T[i, a, q]
+        T[i, a, p], T[i, a, q] = c * u + s * v, c * v - s * u
 
 
-@numba.njit
-def _mul(A, B, C):
-    """C = A @ B for 4x4 homogeneous matrices (last row 0 0 0 1)."""
+@numba.njit(inline="always")
+def _mul_into(A, a, B, b, C, c):
+    """C[c, :3] = (A[a] @ B[b])[:3] for homogeneous 4x4 matrices (last rows 0 0 0 1); C[c] is neither."""
     for i in range(3):
+        a0, a1, a2 = A[a, i, 0], A[a, i, 1], A[a, i, 2]
         for j in range(4):
-            v = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-            if j == 3:
-                v += A[i, 3]
-            C[i, j] = v
-    C[3, 0], C[3, 1], C[3, 2], C[3, 3] = 0.0, 0.0, 0.0, 1.0
+            C[c, i, j] = a0 * B[b, 0, j] + a1 * B[b, 1, j] + a2 * B[b, 2, j]
+        C[c, i, 3] += A[a, i, 3]
+
+
+@numba.njit(inline="always")
+def _bottom(T, i):
+    T[i, 3, 0], T[i, 3, 1], T[i, 3, 2], T[i, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @numba.njit(cache=True)
@@ -66,42 +59,33 @@ def link_poses(x, kind, father, placement, var, T):
 
     ``kind``/``father``/``var`` (n_links, 6) encode the mechanism, fathers first; ``var``
     holds the X indices of the joint's variables (or of rx, ry, rz, x, y, z for a
-    mobile link), -1 where absent.
+    mobile link), -1 where absent. No allocation and no view: this runs once per checked state.
     """
-    R = np.empty((3, 3))
-    J = np.eye(4)
-    W = np.empty((4, 4))
     for i in range(kind.shape[0]):
         k = kind[i]
-        if k == _BASE:
+        if k == _BASE or k == _MOBILE:  # a mobile link: Trans(x, y, z) Rx Ry Rz from the base
             for a in range(4):
                 for b in range(4):
                     T[i, a, b] = 1.0 if a == b else 0.0
+            if k == _MOBILE:
+                for a in range(3):
+                    if var[i, 3 + a] >= 0:
+                        T[i, a, 3] = x[var[i, 3 + a]]
+                for axis in range(3):
+                    if var[i, axis] >= 0:
+                        _turn(T, i, axis, x[var[i, axis]])
             continue
-        for a in range(4):
-            for b in range(4):
-                J[a, b] = 1.0 if a == b else 0.0
-        if k == _MOBILE:
-            for axis in range(3):
-                if var[i, axis] >= 0:
-                    _turn(J, axis, x[var[i, axis]], R, W)
-            for a in range(3):
-                if var[i, 3 + a] >= 0:
-                    J[a, 3] = x[var[i, 3 + a]]
-            for a in range(4):
-                for b in range(4):
-                    T[i, a, b] = J[a, b]
-            continue
+        _mul_into(T, father[i], placement, i, T, i)
+        _bottom(T, i)
         if k == _P:
-            J[2, 3] = x[var[i, 0]]
-        else:
-            # R: rz; U: rx then ry; S: rx, ry, rz (variables in this order in var)
-            first = 2 if k == _R else 0
-            count = 1 if k == _R else (2 if k == _U else 3)
-            for n in range(count):
-                _turn(J, first + n, x[var[i, n]], R, W)
-        _mul(T[father[i]], placement[i], W)
-        _mul(W, J, T[i])
+            d = x[var[i, 0]]
+            for a in range(3):
+                T[i, a, 3] += T[i, a, 2] * d
+        elif k == _R:
+            _turn(T, i, 2, x[var[i, 0]])
+        else:  # U: rx then ry; S: rx, ry, rz (variables in this order in var)
+            for n in range(2 if k == _U else 3):
+                _turn(T, i, n, x[var[i, n]])
 
 
 @numba.njit(cache=True)
@@ -110,12 +94,17 @@ def attached_poses(T_links, T_world_base, scale, frame_link, T_link_frame, out):
 
     ``S(scale)`` scales translations (robot length unit to world unit); out is (n_frames, 4, 4).
     """
-    W = np.empty((4, 4))
+    W = T_world_base
     for f in range(frame_link.shape[0]):
-        _mul(T_links[frame_link[f]], T_link_frame[f], W)
-        for a in range(3):
-            W[a, 3] *= scale
-        _mul(T_world_base, W, out[f])
+        _mul_into(T_links, frame_link[f], T_link_frame, f, out, f)
+        for j in range(3):  # out[f] <- W @ S(scale) @ out[f], column by column in place
+            c0, c1, c2 = out[f, 0, j], out[f, 1, j], out[f, 2, j]
+            for i in range(3):
+                out[f, i, j] = W[i, 0] * c0 + W[i, 1] * c1 + W[i, 2] * c2
+        c0, c1, c2 = out[f, 0, 3] * scale, out[f, 1, 3] * scale, out[f, 2, 3] * scale
+        for i in range(3):
+            out[f, i, 3] = W[i, 0] * c0 + W[i, 1] * c1 + W[i, 2] * c2 + W[i, 3]
+        _bottom(out, f)
 
 
 _F1, _F2, _F3 = numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, ::1]

@@ -20,7 +20,10 @@ P_CHECK_LIMITS = 6
 P_MEASURE = 7
 """1.0 to compute the singularity measures and the working-mode signature, 0.0 to skip
 them (then those info entries are nan and the status has no S_WRONG_MODE / S_SINGULAR)."""
-N_PARAMS = 8
+P_SEED = 8
+"""1.0 to start the IK of each closed-form leg (:mod:`kinematics.kernels.legs`) from its closed form
+on the guess's branch, 0.0 to start from the guess itself (as a search from many seeds needs)."""
+N_PARAMS = 9
 
 # Layout of the ``info`` array written by ik / fk / measure.
 I_CONVERGED = 0
@@ -119,25 +122,25 @@ N_SCALARS = 20
 
 GI_ARRAYS = ("ACT", "PAS", "OPS", "IK_ROWS", "IK_NR", "IK_COLS", "IK_NC", "FK_ROWS", "FK_NR", "FK_COLS",
              "FK_NC", "NB_ROWS", "NB_NR", "NB_COLS", "NB_NC", "NB_RANK", "NB_PIV", "REF_SIG", "CONE_RX",
-             "CONE_RY", "TRIVIAL")
+             "CONE_RY", "TRIVIAL", "LEGS")
 """The int arrays of ``gi``, in order (2-D ones padded to their widest row)."""
-GF_ARRAYS = ("P", "RS", "CS", "LO", "HI", "CONE_COS", "O_REF")
+GF_ARRAYS = ("P", "RS", "CS", "LO", "HI", "CONE_COS", "O_REF", "LEGS")
 """The float arrays of ``gf``, in order."""
-WF_ARRAYS = ("F", "J", "WN", "VN", "O", "A", "B", "WM", "VM", "WV", "SCALARS")
+WF_ARRAYS = ("F", "J", "WN", "VN", "O", "A", "B", "WM", "VM", "WV", "SCALARS", "QP")
 """The float scratch arrays of one solve: F (2, n_rows), J (2, n_rows, n_x), WN (2, MB, MB),
 VN (3, max(MB, n_x)), O (n_rows, k), A (k, n_op), B (k, n_a), WM (6, MM, MM), VM (2, MV2),
-WV (n_weld,), SCALARS (4,)."""
+WV (n_weld,), SCALARS (4,), QP (N_PARAMS,) (the params of a first, quick check)."""
 WI_ARRAYS = ("IM",)
 """The int scratch arrays of one solve: IM (3, MV2)."""
 (A_ACT, A_PAS, A_OPS, A_IK_ROWS, A_IK_NR, A_IK_COLS, A_IK_NC, A_FK_ROWS, A_FK_NR, A_FK_COLS, A_FK_NC,
  A_NB_ROWS, A_NB_NR, A_NB_COLS, A_NB_NC, A_NB_RANK, A_NB_PIV, A_REF_SIG, A_CONE_RX, A_CONE_RY,
- A_TRIVIAL) = (N_SCALARS + 3 * k for k in range(len(GI_ARRAYS)))
+ A_TRIVIAL, A_LEGS) = (N_SCALARS + 3 * k for k in range(len(GI_ARRAYS)))
 """Descriptor slots (offset, rows, columns) of the int arrays in ``gi``."""
-(F_P, F_RS, F_CS, F_LO, F_HI, F_CONE_COS, F_O_REF) = (
+(F_P, F_RS, F_CS, F_LO, F_HI, F_CONE_COS, F_O_REF, F_LEGS) = (
     N_SCALARS + 3 * (len(GI_ARRAYS) + k) for k in range(len(GF_ARRAYS)))
 """Descriptor slots (in ``gi``) of the float arrays in ``gf``."""
 _W0 = N_SCALARS + 3 * (len(GI_ARRAYS) + len(GF_ARRAYS))
-(W_F, W_J, W_WN, W_VN, W_O, W_A, W_B, W_WM, W_VM, W_WV, W_SCALARS) = (
+(W_F, W_J, W_WN, W_VN, W_O, W_A, W_B, W_WM, W_VM, W_WV, W_SCALARS, W_QP) = (
     _W0 + 4 * k for k in range(len(WF_ARRAYS)))
 """Descriptor slots (offset, d0, d1, d2) of the float scratch arrays."""
 W_IM = _W0 + 4 * len(WF_ARRAYS)

@@ -20,8 +20,8 @@ their arrays from ``gf``, ``gi`` and one float and one int workspace per solve (
 Entry points (compiled on first use for one signature, cached on disk):
 
 - ``solve(target, guess, params, x_out, info, mode, gf, gi) -> status`` (one state);
-- ``solve_within(..., gf, gi, lo, hi, cone_rx, cone_ry, cone_cos) -> status``: the same, the caller's
-  limits tested before the measures;
+- ``solve_within(..., gf, gi, lo, hi, cone_rx, cone_ry, cone_cos, wf, wi) -> status``: the same, the
+  caller's limits tested before the measures, in the caller's workspace (``new_workspace(gi)``);
 - ``solve_batch(T, G, params, X_out, INFO, ST, mode, gf, gi)`` (parallel over rows);
 - ``evaluate(x, f, J, gf, gi)``: F and E_k at one state; ``evaluate_batch(X, F, E, gf, gi)``;
 - ``eliminate(x, Es, O, A, B, gf, gi) -> sigma_N``: scaled E_k, oriented O, A, B;
@@ -387,6 +387,58 @@ def workspace(gi):
 
 
 @_glue
+def _unwrapped(angle, near):
+    """``angle`` + 2 pi k nearest to ``near``."""
+    return angle + 2.0 * np.pi * np.round((near - angle) / (2.0 * np.pi))
+
+
+@_glue
+def _turned(axis, angle, v0, v1, v2):
+    """R_axis(angle) @ (v0, v1, v2)."""
+    c, s = np.cos(angle), np.sin(angle)
+    if axis == 0:
+        return v0, c * v1 - s * v2, s * v1 + c * v2
+    if axis == 1:
+        return c * v0 + s * v2, v1, -s * v0 + c * v2
+    return c * v0 - s * v1, s * v0 + c * v1, v2
+
+
+@_glue
+def seed_legs(x, gf, gi):
+    """Each closed-form leg (:mod:`kinematics.kernels.legs`) of x solved in place, on the branch of x's values.
+
+    The operational coordinates are in x already. A leg whose target point is on its
+    joint's centre keeps x's values.
+    """
+    legs, data = ints2(gi, L.A_LEGS), floats2(gf, gi, L.F_LEGS)
+    for k in range(legs.shape[0]):
+        leg, d = legs[k], data[k]
+        v0, v1, v2 = d[12], d[13], d[14]
+        for axis in range(2, -1, -1):  # the target link's Trans Rx Ry Rz applied to b
+            if leg[4 + axis] >= 0:
+                v0, v1, v2 = _turned(axis, x[leg[4 + axis]], v0, v1, v2)
+        v0 += x[leg[7]] if leg[7] >= 0 else 0.0
+        v1 += x[leg[8]] if leg[8] >= 0 else 0.0
+        v2 += x[leg[9]] if leg[9] >= 0 else 0.0
+        u0, u1, u2 = v0 - d[9], v1 - d[10], v2 - d[11]
+        w0 = d[0] * u0 + d[3] * u1 + d[6] * u2  # into the joint's frame: W_R^T (v - W_t)
+        w1 = d[1] * u0 + d[4] * u1 + d[7] * u2
+        w2 = d[2] * u0 + d[5] * u1 + d[8] * u2
+        norm = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        if not (norm > 0.0):
+            continue
+        sign = 1.0 if x[leg[3]] + d[15] >= 0.0 else -1.0
+        x[leg[3]] = sign * norm - d[15]
+        w0, w1, w2 = sign * w0 / norm, sign * w1 / norm, sign * w2 / norm  # = Rx(rx) Ry(ry) e_z
+        off_axis = w1 * w1 + w2 * w2
+        ry = np.arctan2(w0, np.sqrt(off_axis))
+        rx = np.arctan2(-w1, w2) if off_axis > 1e-24 else x[leg[1]]
+        if np.cos(x[leg[2]]) < 0.0:  # the guess is on the other Euler branch: (rx + pi, pi - ry)
+            rx, ry = rx + np.pi, np.pi - ry
+        x[leg[1]], x[leg[2]] = _unwrapped(rx, x[leg[1]]), _unwrapped(ry, x[leg[2]])
+
+
+@_glue
 def solved_from(target, guess, params, x_out, mode, gf, gi, wf, wi):
     """x_out from guess: Newton towards target (IK, FK) or guess itself (MEASURE); returns the J buffer at x_out."""
     for i in range(x_out.shape[0]):
@@ -401,6 +453,8 @@ def solved_from(target, guess, params, x_out, mode, gf, gi, wf, wi):
         given = ints(gi, L.A_OPS if mode == L.IK else L.A_ACT)
         for k in range(given.shape[0]):
             x_out[given[k]] = target[k]
+        if mode == L.IK and params[L.P_SEED] != 0.0:
+            seed_legs(x_out, gf, gi)
         cur = call_step(gi[L.G_NEWTON], gf, gi, wf, wi, x_out, params, params, mode)
     return cur
 
@@ -421,17 +475,20 @@ def solve(target, guess, params, x_out, info, mode, gf, gi):
 
 
 @njit(cache=True, error_model="numpy")
-def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_rx, cone_ry, cone_cos):
+def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_rx, cone_ry, cone_cos, wf, wi):
     """:func:`solve` against the caller's limits, tested as soon as the closure is solved (before the measures).
 
     A solved state out of [lo, hi] (n_x,) or a cone (cos rx cos ry < cone_cos, (n_cones,)
     each) returns S_LIMITS alone, with info's limit entries set and the measures and
     signature nan: it pays for no elimination. Otherwise the status and info are
-    :func:`solve`'s with ``params`` (whose own limit flag still applies).
+    :func:`solve`'s with ``params`` (whose own limit flag still applies). ``wf``, ``wi``:
+    the caller's workspace of this geometry (``Kernels.new_workspace``), reused call after
+    call (one solve at a time uses it).
     """
-    wf, wi = workspace(gi)
     cur = solved_from(target, guess, params, x_out, mode, gf, gi, wf, wi)
-    quick = params.copy()  # convergence and false roots only: the measures wait for the limits
+    quick = scratch(wf, gi, L.W_QP)[0, 0]  # convergence and false roots only: the measures wait for the limits
+    for i in range(L.N_PARAMS):
+        quick[i] = params[i]
     quick[L.P_MEASURE], quick[L.P_CHECK_LIMITS] = 0.0, 0.0
     status = call_step(gi[L.G_CHECKS], gf, gi, wf, wi, x_out, quick, info, cur)
     if status != 0:
@@ -443,6 +500,12 @@ def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_
     # the quick check left these as for no measures: back to solve's starting values
     info[L.I_IN_MODE], info[L.I_MODE_ENTRY], info[L.I_LIMITS_OK] = 0.0, -1.0, 0.0
     return measured_within_limits(x_out, params, info, gf, gi, wf, wi, cur)
+
+
+@njit(cache=True, error_model="numpy")
+def new_workspace(gi):
+    """A float and an int workspace of one solve of this geometry, for :func:`solve_within`."""
+    return workspace(gi)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

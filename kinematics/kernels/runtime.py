@@ -53,7 +53,8 @@ _F1, _F2, _F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, :
 _I1 = types.int64[::1]
 SIGNATURES = {
     "solve": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1),
-    "solve_within": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1, _F1, _F1, _I1, _I1, _F1),
+    "solve_within": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1, _F1, _F1, _I1, _I1, _F1, _F1, _I1),
+    "new_workspace": (_I1,),
     "solve_batch": (_F2, _F2, _F1, _F2, _F2, _I1, types.int64, _F1, _I1),
     "evaluate": (_F1, _F1, _F2, _F1, _I1),
     "evaluate_batch": (_F2, _F2, _F3, _F1, _I1),
@@ -76,7 +77,8 @@ a caller that binds a robot's ``Kernels.gf`` and ``Kernels.gi`` calls it as :met
 
 solve_within_kernel = routines.solve_within
 """The shared compiled ``solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_rx, cone_ry,
-cone_cos)``: ``solve_kernel`` with the caller's limits tested before the measures (S_LIMITS alone when out)."""
+cone_cos, wf, wi)``: ``solve_kernel`` with the caller's limits tested before the measures (S_LIMITS alone when
+out), in the caller's workspace ``wf, wi`` (:meth:`Kernels.new_workspace`)."""
 
 _steps: dict[str, object] = {}
 
@@ -258,9 +260,22 @@ class Kernels:
         return self._solve(x_op, guess, params, x_out, info, layout.IK, self.gf, self.gi)
 
     def ik_within(self, x_op, guess, params, x_out, info, lo, hi, cone_rx, cone_ry, cone_cos) -> int:
-        """Inverse kinematics against the caller's limits, tested before the measures (``solve_within``)."""
+        """Inverse kinematics against the caller's limits, tested before the measures (``solve_within``).
+
+        Uses a workspace held by this object: one call at a time (a thread of its own needs
+        its own ``Kernels``, or ``solve_within_kernel`` with :meth:`new_workspace`).
+        """
+        wf, wi = self._workspace
         return self._solve_within(x_op, guess, params, x_out, info, layout.IK, self.gf, self.gi, lo, hi, cone_rx,
-                                  cone_ry, cone_cos)
+                                  cone_ry, cone_cos, wf, wi)
+
+    def new_workspace(self) -> tuple[np.ndarray, np.ndarray]:
+        """A workspace (float, int) of one ``solve_within`` of this geometry, to be reused call after call."""
+        return entry("new_workspace")(self.gi)
+
+    @functools.cached_property
+    def _workspace(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.new_workspace()
 
     def fk(self, q_a, guess, params, x_out, info) -> int:
         """Forward kinematics: ``solve(q_a, guess, params, x_out, info, FK)``."""
@@ -325,6 +340,7 @@ class Kernels:
         max_step: float = layout.DEFAULT_MAX_STEP,
         check_limits: bool = True,
         measure: bool = True,
+        seed_legs: bool = True,
     ) -> np.ndarray:
         """The ``params`` array (N_PARAMS,) of ``solve`` (see the ``P_*`` constants)."""
         th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
@@ -333,6 +349,7 @@ class Kernels:
         p[layout.P_TH_N], p[layout.P_TH_A], p[layout.P_TH_B] = th["N"], th["A"], th["B"]
         p[layout.P_CHECK_LIMITS] = 1.0 if check_limits else 0.0
         p[layout.P_MEASURE] = 1.0 if measure else 0.0
+        p[layout.P_SEED] = 1.0 if seed_legs else 0.0
         return p
 
     def new_outputs(self, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:

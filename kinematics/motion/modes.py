@@ -233,7 +233,7 @@ def _seeded_solutions(robot, kind: str, target: np.ndarray, seeds: int, seed: in
     T = np.ascontiguousarray(np.repeat(target[None, :], seeds, axis=0))
     X, INFO = k.new_outputs(seeds)
     ST = np.empty(seeds, dtype=np.int64)
-    params = k.params(check_limits=False)
+    params = k.params(check_limits=False, seed_legs=False)  # each seed its own start: every branch
     (k.fk_batch if kind == "assembly" else k.ik_batch)(T, np.ascontiguousarray(G), params, X, INFO, ST)
     idle = np.asarray(robot.model.idle, dtype=np.int64)
     X[:, idle] = k.x_ref[idle]  # idle variables are in no equation: their seeds' values mean nothing

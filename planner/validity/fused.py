@@ -25,7 +25,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from kinematics import attached_poses, link_poses, solve_kernel, solve_within_kernel
+from kinematics import attached_poses, guard_linked_cache, link_poses, solve_kernel, solve_within_kernel
 from kinematics import kernels as kn
 
 from ..geometry.broadphase import world_clearance, world_hit, world_mesh_count, world_poses, world_touch
@@ -34,7 +34,7 @@ from .motion import sweep_bound
 COLUMNS = ("gf", "n_gf", "gi", "n_gi", "params", "guess", "x", "n_x", "info", "n_info", "lower", "upper",
            "cone_rx", "cone_ry", "cone_cos", "n_cones", "kind", "father", "placement", "var", "links", "n_links",
            "T_world_base", "scale", "shape_link", "T_link_shape", "n_shapes", "first_row", "first_op", "n_op",
-           "target", "radii")
+           "target", "radii", "wf", "n_wf", "wi", "n_wi")
 """Columns of the robot table: the address (or size) of each array a robot's part of the state check reads."""
 _C = {name: k for k, name in enumerate(COLUMNS)}
 _IK = kn.IK
@@ -71,7 +71,8 @@ def _robot_part(x, r, P):
     status = solve_within_kernel(target, _floats(r[5], (n_x,)), _floats(r[4], (_N_PARAMS,)), q,
                                  _floats(r[8], (r[9],)), _IK, _floats(r[0], (r[1],)), _ints(r[2], (r[3],)),
                                  _floats(r[10], (n_x,)), _floats(r[11], (n_x,)), _ints(r[12], (n_cones,)),
-                                 _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,)))
+                                 _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,)), _floats(r[32], (r[33],)),
+                                 _ints(r[34], (r[35],)))
     if status != 0:
         return status
     _pose(q, r, P)
@@ -113,6 +114,20 @@ def scene_state(x, table, F, I, out):
     verdict = world_touch(F, I, 0.0)
     out[0], out[1] = -1, verdict
     return verdict == 0
+
+
+HEAD = ("table", "n_robots", "F", "n_F", "I", "n_I", "out")
+"""Entries of the head array of :func:`scene_state_at`: the addresses (and lengths) of scene_state's arrays."""
+
+
+@numba.njit(cache=True)
+def scene_state_at(x, head):
+    """:func:`scene_state` of x with its other arrays reached through ``head`` (:data:`HEAD`).
+
+    The single-state hot path: two arguments to convert from Python instead of five.
+    """
+    table = _ints(head[0], (head[1], len(COLUMNS)))
+    return scene_state(x, table, _floats(head[2], (head[3],)), _ints(head[4], (head[5],)), _ints(head[6], (2,)))
 
 
 _SIGMAS = (kn.I_SIGMA_N, kn.I_SIGMA_A, kn.I_SIGMA_B)
@@ -162,6 +177,10 @@ class FusedStates:
         self.table = np.array(rows, dtype=np.int64).reshape(len(rows), len(COLUMNS))
         self.out = np.zeros(2, dtype=np.int64)
         """After :meth:`check`: (robot index, status) of the robot that failed, or (-1, the world's verdict)."""
+        self.head = np.array([self.table.ctypes.data, len(rows), F.ctypes.data, len(F), I.ctypes.data, len(I),
+                              self.out.ctypes.data], dtype=np.int64)
+        self.check = _fast_entry(scene_state_at, self.head)
+        """:func:`scene_state` at ``x`` (contiguous float64) -> bool; see :attr:`out` for why it failed."""
 
     def _row(self, name, rc, part: slice, pose, first_row: int, radii) -> np.ndarray:
         T_world_base, scale, shape_link, T_link_shape = pose
@@ -173,10 +192,11 @@ class FusedStates:
                   "T_world_base": T_world_base, "scale": np.array([scale]), "shape_link": shape_link,
                   "T_link_shape": T_link_shape, "target": np.zeros(part.stop - part.start),
                   "radii": np.ascontiguousarray(radii[name], dtype=float)}
+        arrays["wf"], arrays["wi"] = rc.kernels.new_workspace()
         row = np.zeros(len(COLUMNS), dtype=np.int64)
         for key, a in arrays.items():
             expected = np.float64 if key not in ("gi", "cone_rx", "cone_ry", "kind", "father", "var",
-                                                 "shape_link") else np.int64
+                                                 "shape_link", "wi") else np.int64
             if a.dtype != expected or not a.flags.c_contiguous:
                 raise TypeError(f"robot {name!r}: {key} must be a contiguous {expected.__name__} array, "
                                 f"got {a.dtype} (contiguous: {a.flags.c_contiguous})")
@@ -184,7 +204,8 @@ class FusedStates:
             self._held.append(a)
         sizes = {"n_gf": len(rc.kernels.gf), "n_gi": len(rc.kernels.gi), "n_x": len(rc._x), "n_info": len(rc._info),
                  "n_cones": len(rc.cone_rx), "n_links": len(chain.kind), "n_shapes": len(shape_link),
-                 "first_row": first_row, "first_op": part.start, "n_op": part.stop - part.start}
+                 "first_row": first_row, "first_op": part.start, "n_op": part.stop - part.start,
+                 "n_wf": len(arrays["wf"]), "n_wi": len(arrays["wi"])}
         for key, value in sizes.items():
             row[_C[key]] = value
         return row
@@ -197,9 +218,21 @@ class FusedStates:
         scene_states(X, self.table, self.F, self.I, verdicts, outs, sigmas, hits)
         return verdicts, outs, sigmas, hits
 
-    def check(self, x: np.ndarray) -> bool:
-        """:func:`scene_state` at ``x`` (contiguous float64); see :attr:`out` for why it failed."""
-        return scene_state(x, self.table, self.F, self.I, self.out)
+
+
+def _fast_entry(dispatcher, head: np.ndarray):
+    """``x -> dispatcher(x, head)`` through the compiled entry point of its one signature.
+
+    numba's dispatcher types every argument of every call (a few hundred ns); the entry
+    point compiled for (contiguous float64 x, head) only converts them, so the caller
+    must pass a contiguous float64 x of the right length (``SceneChecker.is_valid`` does).
+    """
+    signature = (numba.float64[::1], numba.int64[::1])
+    dispatcher.compile(signature)
+    entry = getattr(dispatcher.overloads.get(signature), "entry_point", None)
+    if entry is None:  # no Python entry point in this numba build: the dispatcher
+        return lambda x: dispatcher(x, head)
+    return lambda x: entry(x, head)
 
 
 # -- one compiled call per edge ------------------------------------------------------------------
@@ -419,3 +452,8 @@ def scene_edge(a, b, n, rake, table, F, I, X, S, settings, counts, res, resf):
             top -= 1
             prev_t = t
     return EDGE_VALID
+
+
+# The cached machine code of these functions contains the kinematics routines they call:
+# discard it when those change (numba itself only watches this file).
+guard_linked_cache(scene_state.py_func)

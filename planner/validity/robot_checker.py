@@ -197,6 +197,11 @@ class RobotChecker:
         kn, info = self.kn, self._info
         return self.singular_reason((info[kn.I_SIGMA_N], info[kn.I_SIGMA_A], info[kn.I_SIGMA_B]))
 
+    def reason_key(self, status: int) -> tuple[str, str]:
+        """(robot name, :meth:`rejection_reason`) of a non-zero status of ``solve_within``, the key of
+        :attr:`Rejections.states`."""
+        return self._keys["limits" if status == LIMITS else self.rejection_reason(status)]
+
     def singular_reason(self, sigmas) -> str:
         """The reason of a state refused as near-singular with sigma of N, A, B ``sigmas``: the first below its
         threshold."""

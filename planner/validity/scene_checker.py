@@ -117,8 +117,7 @@ class SceneChecker:
         """Touching pairs that no motion changes (a moving robot's base plate and an obstacle or a resting
         robot): when any, no state is valid, as fcl sees it."""
         self.rejections.names = self.collision.row_names
-        self.fused: FusedStates | None = None
-        """The one-call state check (:mod:`planner.validity.fused`): compiled kinematics and collisions only."""
+        self.fused = None
         self._row_views = {name: self.collision.P[rows] for name, rows in self._rows.items()}
         self.dims = [len(r.robot.model.operational) for r in self.moving]
         self.offsets = np.cumsum([0, *self.dims])
@@ -129,6 +128,7 @@ class SceneChecker:
             self.fused = FusedStates(self._parts, self._pose_args, {n: s.start for n, s in self._rows.items()},
                                      self.collision.compiled.F, self.collision.compiled.I,
                                      {n: g.bounding_radii for n, g in self.geometry.items()})
+        self._state_shape = (int(self.offsets[-1]),)
         self.walk = "compiled" if self.fused is not None else "python"
         """How motions are walked: "compiled" (one call per edge, :func:`planner.validity.fused.scene_edge`) or
         "python" (state by state; the reference of the tests and the benchmarks' baseline)."""
@@ -136,6 +136,19 @@ class SceneChecker:
         self.n_motion_checks = 0
         self.n_motion_states = 0
         """States solved by motion checks (raked and walked, refinements included)."""
+
+    @property
+    def fused(self) -> FusedStates | None:
+        """The one-call state check (:mod:`planner.validity.fused`): compiled kinematics and collisions only
+        (None: the separate calls, state by state)."""
+        return self._fused
+
+    @fused.setter
+    def fused(self, value: FusedStates | None) -> None:
+        self._fused = value
+        static_refusal = self.static_violation is not None or bool(self.static_contacts)
+        # the compiled state check of is_valid, unless a static pair refuses every state anyway
+        self._check = value.check if value is not None and not static_refusal else None
 
     @property
     def n_fcl(self) -> int:
@@ -219,12 +232,16 @@ class SceneChecker:
         The OMPL state validity callback. A refused state is counted in :attr:`rejections`.
         """
         self.n_checks += 1
-        x = np.asarray(x, dtype=float)
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.shape != self._state_shape:
+            raise ValueError(f"a state has {self._state_shape[0]} coordinates (the moving robots' operational "
+                             f"ones, flat), got shape {x.shape}")
+        check = self._check
+        if check is not None:
+            return check(x) or self._refused(x)
         if self.static_violation is not None or self.static_contacts:
             self.count_collision(x, self._static_pair())
             return False
-        if self.fused is not None:
-            return self._fused_verdict(x)
         for name, rc, part in self._parts:
             q = rc.solve_fast(np.ascontiguousarray(x[part]))
             if q is None:
@@ -237,13 +254,19 @@ class SceneChecker:
 
     def _fused_verdict(self, x: np.ndarray) -> bool:
         """:meth:`is_valid` in one compiled call (:mod:`planner.validity.fused`), refusals counted as before."""
-        x = np.ascontiguousarray(x, dtype=float)
-        if self.fused.check(x):
-            return True
-        k, status = (int(v) for v in self.fused.out)
-        if k >= 0:  # a robot failed its kinematic checks
+        return self.fused.check(x) or self._refused(x)
+
+    def _refused(self, x: np.ndarray) -> bool:
+        """Count the refusal of state x the compiled check just made (its ``out``); False, or True when the
+        pairs it left for fcl do not touch."""
+        k, status = self.fused.out.tolist()
+        if k >= 0:  # a robot failed its kinematic checks: Rejections.state, inlined (the hot path)
             name, rc, part = self._parts[k]
-            self.rejections.state(name, rc.rejection_reason(status), x[part])
+            key = rc.reason_key(status)
+            states = self.rejections.states
+            states[key] += 1
+            if states[key] == 1:
+                self.rejections.examples[key] = x[part].copy()
             return False
         if not self.collision.settle(status):
             return True
