@@ -4,9 +4,10 @@ Everything the compiled routines need of one geometry, computed once (a millisec
 two, numpy): the geometry vector p, the scaling D_r, D_c, the joint limits and cones, the
 IK, FK and N blocks with the N blocks' generic ranks and pivots, the orientation of O at
 the reference (``FLIP``, ``O_REF``), the reference working-mode signature, the
-geometry's trivial rows, its closed-form legs (:mod:`kinematics.kernels.legs`), the layout of the workspaces of one solve, and the addresses of
-the topology's compiled ``fj`` and ``weld`` and of the shared compiled steps. Laid out
-by :mod:`kinematics.kernels.layout`.
+geometry's trivial rows, its closed-form legs (:mod:`kinematics.kernels.legs`), the
+layout of the workspaces of one solve, and the addresses of the topology's compiled
+``fj`` and ``weld`` and of the shared compiled steps. Laid out by
+:mod:`kinematics.kernels.layout`.
 """
 
 from __future__ import annotations
