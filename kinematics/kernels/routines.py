@@ -20,8 +20,10 @@ their arrays from ``gf``, ``gi`` and one float and one int workspace per solve (
 Entry points (compiled on first use for one signature, cached on disk):
 
 - ``solve(target, guess, params, x_out, info, mode, gf, gi) -> status`` (one state);
+- ``solve_in(..., gf, gi, wf, wi) -> status``: :func:`solve` in the caller's workspace
+  (``new_workspace(gi)``);
 - ``solve_within(..., gf, gi, lo, hi, cone_rx, cone_ry, cone_cos, wf, wi) -> status``: the same, the
-  caller's limits tested before the measures, in the caller's workspace (``new_workspace(gi)``);
+  caller's limits tested before the measures;
 - ``solve_batch(T, G, params, X_out, INFO, ST, mode, gf, gi)`` (parallel over rows);
 - ``evaluate(x, f, J, gf, gi)``: F and E_k at one state; ``evaluate_batch(X, F, E, gf, gi)``;
 - ``eliminate(x, Es, O, A, B, gf, gi) -> sigma_N``: scaled E_k, oriented O, A, B;
@@ -500,6 +502,12 @@ def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_
     # the quick check left these as for no measures: back to solve's starting values
     info[L.I_IN_MODE], info[L.I_MODE_ENTRY], info[L.I_LIMITS_OK] = 0.0, -1.0, 0.0
     return measured_within_limits(x_out, params, info, gf, gi, wf, wi, cur)
+
+
+@njit(cache=True, error_model="numpy")
+def solve_in(target, guess, params, x_out, info, mode, gf, gi, wf, wi):
+    """:func:`solve` in the caller's workspace ``wf``, ``wi`` (``new_workspace(gi)``), reused call after call."""
+    return solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi)
 
 
 @njit(cache=True, error_model="numpy")

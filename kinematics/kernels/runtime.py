@@ -54,6 +54,7 @@ _I1 = types.int64[::1]
 SIGNATURES = {
     "solve": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1),
     "solve_within": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1, _F1, _F1, _I1, _I1, _F1, _F1, _I1),
+    "solve_in": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1, _F1, _I1),
     "new_workspace": (_I1,),
     "solve_batch": (_F2, _F2, _F1, _F2, _F2, _I1, types.int64, _F1, _I1),
     "evaluate": (_F1, _F1, _F2, _F1, _I1),
@@ -74,6 +75,10 @@ def entry(name: str):
 solve_kernel = routines.solve
 """The shared compiled ``solve(target, guess, params, x_out, info, mode, gf, gi)``, for other compiled code:
 a caller that binds a robot's ``Kernels.gf`` and ``Kernels.gi`` calls it as :meth:`Kernels.solve` does."""
+
+solve_in_kernel = routines.solve_in
+"""The shared compiled ``solve_in(target, guess, params, x_out, info, mode, gf, gi, wf, wi)``: ``solve_kernel`` in
+the caller's workspace ``wf, wi`` (:meth:`Kernels.new_workspace`)."""
 
 solve_within_kernel = routines.solve_within
 """The shared compiled ``solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_rx, cone_ry,

@@ -25,7 +25,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from kinematics import attached_poses, guard_linked_cache, link_poses, solve_kernel, solve_within_kernel
+from kinematics import attached_poses, guard_linked_cache, link_poses, solve_in_kernel, solve_within_kernel
 from kinematics import kernels as kn
 
 from ..geometry.broadphase import world_clearance, world_hit, world_mesh_count, world_poses, world_touch
@@ -254,8 +254,8 @@ def _edge_solve(x, r, guess, q):
     for a in range(n_op):
         target[a] = x[r[28] + a]
     info = _floats(r[8], (r[9],))
-    status = solve_kernel(target, guess, _floats(r[4], (_N_PARAMS,)), q, info, _IK, _floats(r[0], (r[1],)),
-                          _ints(r[2], (r[3],)))
+    status = solve_in_kernel(target, guess, _floats(r[4], (_N_PARAMS,)), q, info, _IK, _floats(r[0], (r[1],)),
+                             _ints(r[2], (r[3],)), _floats(r[32], (r[33],)), _ints(r[34], (r[35],)))
     if status == 0 and _out_of_limits(q, _floats(r[10], (n_x,)), _floats(r[11], (n_x,)),
                                       _ints(r[12], (n_cones,)), _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,))):
         status = _LIMITS

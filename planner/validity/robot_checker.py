@@ -157,6 +157,29 @@ class RobotChecker:
             return None
         return self._x.copy()
 
+    def solve_valid(self, x_op: np.ndarray) -> JointSolution | None:
+        """:meth:`solve` from the reference when the state is kinematically valid (the kernels' status 0: then
+        :meth:`solve` finds no problem either), else None, counting nothing (compiled backend; numpy: None)."""
+        if self.backend == "numpy":
+            return None
+        kn, info = self.kn, self._info
+        status = self.kernels.ik_within(x_op, self.x_ref, self.params, self._x, info, self.lower_slack,
+                                        self.upper_slack, self.cone_rx, self.cone_ry, self.cone_cos)
+        if status != 0:
+            return None
+        sigma = {"N": float(info[kn.I_SIGMA_N]), "A": float(info[kn.I_SIGMA_A]), "B": float(info[kn.I_SIGMA_B])}
+        return JointSolution(self._x.copy(), True, float(info[kn.I_RESIDUAL]), sigma,
+                             (int(info[kn.I_DET_A]), int(info[kn.I_DET_B])), None, None)
+
+    def solve_closure(self, x_op: np.ndarray) -> np.ndarray | None:
+        """The closure solved from the reference at ``x_op`` (joint vector), or None when it is not (no other
+        check, nothing counted): the fresh solve a motion's end is compared with."""
+        if self.backend == "numpy":
+            s = self._solve_numpy(x_op, None)
+            return s.x if s.converged else None
+        status = self.kernels.ik(x_op, self.x_ref, self.params, self._x, self._info)
+        return None if status & (NOT_CONVERGED | kn.S_FALSE_ROOT) else self._x.copy()
+
     def solve_verdict(self, x_op: np.ndarray, guess: np.ndarray) -> tuple[np.ndarray | None, bool]:
         """Motion rakes: (joint vector, False) when valid; (None, True) when solved in the working mode but
         out of a limit or near-singular (invalid whatever the guess); (None, False) when not solved in

@@ -129,6 +129,11 @@ class SceneChecker:
                                      self.collision.compiled.F, self.collision.compiled.I,
                                      {n: g.bounding_radii for n, g in self.geometry.items()})
         self._state_shape = (int(self.offsets[-1]),)
+        self._op_scale = np.concatenate([[r.robot.mechanism.length_scale() if r.robot.model.variables[j].is_length
+                                          else 1.0 for j in r.robot.model.operational] for r in self.moving] or [[]])
+        """Each flat coordinate's scale in :meth:`segment_length`: its robot's characteristic length, or 1 (angles)."""
+        self._rakes: dict[int, np.ndarray] = {}
+        """rake_order(n, RAKE) by n, as the compiled edge takes it."""
         self.walk = "compiled" if self.fused is not None else "python"
         """How motions are walked: "compiled" (one call per edge, :func:`planner.validity.fused.scene_edge`) or
         "python" (state by state; the reference of the tests and the benchmarks' baseline)."""
@@ -418,17 +423,26 @@ class SceneChecker:
         """
         self.n_motion_checks += 1
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        start = self.solve_all(a)
-        for s in start:
-            if s.problem or not s.converged:
-                self.rejections.motion("state")
-                return f"at 0: {s.problem}"
+        start = self._start(a)
+        if isinstance(start, str):
+            self.rejections.motion("state")
+            return start
         n = max(1, math.ceil(self.segment_length(a, b) / (step or self.operational_step())))
         if self.walk == "compiled" and self.static_violation is None and not self.static_contacts:
             outcome = self._compiled_edge(a, b, n, start, max_depth)
             if outcome is not _PYTHON:
                 return outcome
         return self._python_edge(a, b, n, start, max_depth)
+
+    def _start(self, a: np.ndarray) -> list[JointSolution] | str:
+        """Every moving robot's solution at the start a of a motion, or why it is refused there ("at 0: ...")."""
+        start = []
+        for _, rc, part in self._parts:
+            s = rc.solve_valid(np.ascontiguousarray(a[part])) or rc.solve(a[part])
+            if s.problem or not s.converged:
+                return f"at 0: {s.problem}"
+            start.append(s)
+        return start
 
     def _python_edge(self, a: np.ndarray, b: np.ndarray, n: int, start: list[JointSolution],
                      max_depth: int) -> str | None:
@@ -456,9 +470,12 @@ class SceneChecker:
         S = np.array([s.det_signs for s in start], dtype=np.int64).reshape(len(start), 2)
         settings = np.array([max_depth, self.sweep_step, self.clearance_cap, CLEARANCE_ACCURACY])
         counts, res, resf = np.zeros(1, dtype=np.int64), np.zeros(3, dtype=np.int64), np.zeros(4)
+        rake = self._rakes.get(n)
+        if rake is None:
+            rake = self._rakes[n] = np.array(rake_order(n, RAKE), dtype=np.int64)
         self.collision.activate_all()
-        outcome = edge.scene_edge(a, b, n, np.array(rake_order(n, RAKE), dtype=np.int64), self.fused.table,
-                                  self.fused.F, self.fused.I, X, S, settings, counts, res, resf)
+        outcome = edge.scene_edge(a, b, n, rake, self.fused.table, self.fused.F, self.fused.I, X, S, settings,
+                                  counts, res, resf)
         if outcome == edge.EDGE_FALLBACK:
             return _PYTHON
         self.n_motion_states += int(counts[0])
@@ -495,9 +512,9 @@ class SceneChecker:
 
     def _branch_problem(self, b: np.ndarray, continued: list[np.ndarray]) -> str | None:
         """Why the solutions continued to the end ``b`` differ from a fresh solve there (counted), or None."""
-        fresh = self.solve_all(b)
-        for nm, s, q in zip(self._moving_names, fresh, continued, strict=True):
-            if not s.converged or not self.checkers[nm].same_branch(s.x, q):
+        for (nm, rc, part), q in zip(self._parts, continued, strict=True):
+            x = rc.solve_closure(np.ascontiguousarray(b[part]))
+            if x is None or not rc.same_branch(x, q):
                 self.rejections.motion("branch_jump")
                 return f"{nm}: the solution continued along the segment differs from a fresh solve at its end"
         return None
@@ -549,14 +566,8 @@ class SceneChecker:
 
     def segment_length(self, a: np.ndarray, b: np.ndarray) -> float:
         """Length of a -> b with lengths divided by each robot's characteristic length (angles in rad)."""
-        d = 0.0
-        for i, r in enumerate(self.moving):
-            m = r.robot.model
-            L = r.robot.mechanism.length_scale()
-            scale = np.array([L if m.variables[j].is_length else 1.0 for j in m.operational])
-            seg = (b - a)[self.offsets[i]:self.offsets[i + 1]] / scale
-            d = max(d, float(np.linalg.norm(seg)))
-        return d
+        seg = (b - a) / self._op_scale
+        return max(math.sqrt(float(seg[part] @ seg[part])) for _, _, part in self._parts) if self._parts else 0.0
 
 
 _PYTHON = object()
