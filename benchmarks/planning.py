@@ -36,7 +36,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 
 from planner import RobotChecker, SceneChecker, load_scene, plan_scene, task_vector  # noqa: E402
-from planner.validity import FusedStates, SceneCollision  # noqa: E402
+from planner.validity import SceneCollision  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = [  # (label, scene file, robots planned or None for every task, mode)
@@ -97,7 +97,7 @@ def run_case(label, scene, robots, mode, impl, seeds, time_limit):
         timers.wrap(RobotChecker, "reference_measures", "singularity")
         timers.wrap(SceneCollision, "touches", "collision")
         timers.wrap(SceneCollision, "clearance", "collision")
-        timers.wrap(FusedStates, "check", "fused")
+        timers.wrap(SceneChecker, "_compiled_edge", "edges")
         try:
             t0 = time.perf_counter()
             out = plan_scene(scene, robots=robots, seed=seed, time_limit=time_limit, backend=backend,
@@ -112,12 +112,12 @@ def run_case(label, scene, robots, mode, impl, seeds, time_limit):
             "simplify_s": out.timings.get("simplify_s", 0.0), "wall_s": wall, "checks": checks,
             "is_valid_s": timers.t["is_valid"], "kinematics_s": timers.t["kinematics"],
             "singularity_s": timers.t["singularity"], "collision_s": timers.t["collision"],
-            "fused_s": timers.t["fused"],
+            "fused_s": timers.t["is_valid"] if impl == "compiled" else 0.0, "edges_s": timers.t["edges"],
         })
     found = [r for r in rows if r["found"]]
     search = [r["search_s"] for r in found]
     # kinematics includes the singularity measures it calls (numpy checker): shares of their sum
-    tot = sum(r["kinematics_s"] + r["collision_s"] + r["fused_s"] for r in rows) or float("nan")
+    tot = sum(r["kinematics_s"] + r["collision_s"] + r["fused_s"] + r["edges_s"] for r in rows) or float("nan")
     sing = sum(r["singularity_s"] for r in rows)
     return {
         "case": label, "backend": impl, "seeds": seeds, "success": len(found),
@@ -132,6 +132,7 @@ def run_case(label, scene, robots, mode, impl, seeds, time_limit):
         "share_singularity": sing / tot,
         "share_collision": sum(r["collision_s"] for r in rows) / tot,
         "share_fused": sum(r["fused_s"] for r in rows) / tot,
+        "share_edges": sum(r["edges_s"] for r in rows) / tot,
     }
 
 
@@ -202,7 +203,8 @@ def main() -> int:
 
 def print_table(results: list[dict], single: dict[str, float]) -> None:
     head = (f"{'case':<30} {'checker':<9} {'solved':>7} {'median s':>9} {'p90 s':>8} {'simplify s':>10} "
-            f"{'wall s':>7} {'reval s':>7} {'checks/s':>10} {'kin':>5} {'sing':>5} {'coll':>5} {'fused':>5}")
+            f"{'wall s':>7} {'reval s':>7} {'checks/s':>10} {'kin':>5} {'sing':>5} {'coll':>5} {'fused':>5} "
+            f"{'edges':>5}")
     print()
     print(head)
     print("-" * len(head))
@@ -211,12 +213,13 @@ def print_table(results: list[dict], single: dict[str, float]) -> None:
               f"{r['search_p90_s']:>8.3f} {r['simplify_median_s']:>10.3f} {r['wall_median_s']:>7.2f} "
               f"{r['validation_median_s']:>7.2f} {r['checks_per_s']:>10.0f} "
               f"{r['share_kinematics']:>5.0%} {r['share_singularity']:>5.0%} {r['share_collision']:>5.0%} "
-              f"{r['share_fused']:>5.0%}")
+              f"{r['share_fused']:>5.0%} {r['share_edges']:>5.0%}")
     print()
     print("wall: the whole plan_scene (search, simplification, steps, independent re-validation); reval: the latter.")
     print("kin/sing/coll: share of the checker's time in kinematics, singularity measures and collisions")
     print("(the compiled kernels fuse the singularity measures into the inverse kinematics: counted in kin);")
-    print("fused: the one-call state checks (kinematics and collisions together), the rest being motion checks.")
+    print("fused: the one-call state checks (kinematics and collisions together); edges: the one-call motion")
+    print("checks (compiled checker only; the others walk motions through the separate calls).")
     print("one 3-SPS state check in tripod-cell (tripod_a alone): " + ", ".join(
         f"{k} {v:.1f} us ({1e6 / v:.0f} checks/s)" for k, v in single.items()))
     for label in dict.fromkeys(r["case"] for r in results):
