@@ -205,6 +205,31 @@ def test_revalidation_checks_between_the_stored_steps(tmp_path):
     assert "between steps 0 and 1 (0.50)" in {p.where for p in fine.details}
 
 
+def test_a_waiting_robot_is_checked_at_every_state_it_waits(tmp_path):
+    """A robot that waits at its start (steps 0 and 1 equal) below a threshold there has the problem at each of the
+    states it waits; the stored-step checks of step 1 are made anew (a doctored step 1 is caught)."""
+    path = tmp_path / "gate.toml"
+    path.write_text(GATE)
+    entry = _two_step_entry(load_scene(path).robots[0])
+    start, goal = entry["steps"]
+    entry["steps"] = [start, {**copy.deepcopy(start), "t": 0.5}, {**goal, "t": 1.0}]
+    threshold = round(start["sigma"]["A"] + 0.001, 4)
+    strict = tmp_path / "strict.toml"
+    strict.write_text(GATE.replace("A = 0.05", f"A = {threshold}", 1))
+    assert f"A = {threshold}" in strict.read_text()
+    entry["thresholds"]["A"] = threshold
+    report = revalidate(load_scene(strict), [entry], factor=4)
+    waiting = {"step 0", "step 1"} | {f"between steps 0 and 1 ({f:.2f})" for f in (0.25, 0.5, 0.75)}
+    singular = [p for p in report.details if "near-singular: sigma(A)" in p.reason]
+    assert waiting <= {p.where for p in singular}
+    assert len({p.reason for p in singular if p.where in waiting}) == 1
+    doctored = copy.deepcopy(entry)
+    name = next(iter(start["q"]))
+    doctored["steps"][1]["q"][name] += 0.01
+    wrong = revalidate(load_scene(strict), [doctored], factor=4)
+    assert any(p.where == "step 1" and "differs from the stored joint values" in p.reason for p in wrong.details)
+
+
 # -- files are written whole, with the umask's mode ----------------------------------------------
 
 def test_interrupted_write_leaves_the_old_file_whole(tmp_path):

@@ -198,6 +198,8 @@ class _Audit:
             self.ref_signs[sr.name] = (ms["A"].det_sign, ms["B"].det_sign)
             rep.min_sigma[sr.name] = {k: math.inf for k in "NAB"}
         self.current = {sr.name: data[sr.name][1][0].copy() for sr in moving}
+        self.last: dict[str, tuple] = {}
+        """Robot -> (operational target, x, measures, problems) of the last state it was solved at."""
 
     def run(self, progress: Callable[[int, int], None] | None) -> None:
         rep, world, factor = self.rep, self.world, self.rep.factor
@@ -226,12 +228,33 @@ class _Audit:
         rep.checked_states = count
 
     def check_robot(self, sr: SceneRobot, k: int, f: float, where: str) -> None:
-        """Solve robot ``sr`` at fraction ``f`` of the way to step k, check it and pose it."""
-        rep = self.rep
+        """Solve robot ``sr`` at fraction ``f`` of the way to step k, check it and pose it.
+
+        A robot whose operational coordinates are exactly those of the last state checked
+        (one that waits while others move) keeps that state's solution, pose and
+        problems, which are counted again here; the stored-step checks are made anew.
+        """
         _, q = self.data[sr.name]
-        m = sr.robot.model
-        op = list(m.operational)
+        op = list(sr.robot.model.operational)
         target = q[k] if k == 0 else q[k - 1] + f * (q[k] - q[k - 1])
+        last = self.last.get(sr.name)
+        if last is None or not np.array_equal(last[0], target[op]):
+            last = self.solved_state(sr, target, where)
+            if last is None:
+                return
+            self.last[sr.name] = last
+        _, x, measures, problems = last
+        for text in problems:
+            self.rep.add(Problem(sr.name, where, text))
+        if f in (0.0, 1.0):
+            for text in self.stored_step_problems(sr, x, measures, k):
+                self.rep.add(Problem(sr.name, where, text))
+
+    def solved_state(self, sr: SceneRobot, target: np.ndarray, where: str):
+        """(operational target, x, measures, problems) of ``sr`` continued to ``target``, posed in the world; None
+        (the problem added) when the closure is not solved."""
+        rep, m = self.rep, sr.robot.model
+        op = list(m.operational)
         x0 = self.current[sr.name].copy()
         x0[op] = target[op]
         free = sorted(set(m.active) | set(m.passive))
@@ -242,51 +265,63 @@ class _Audit:
             resid = float(np.max(np.abs(m.f_numeric(x)))) if m.n_equations else 0.0
         if not resid <= RESIDUAL_TOL or not np.all(np.isfinite(x)):  # a NaN residual fails too
             rep.add(Problem(sr.name, where, f"closure not satisfied, max|F| = {resid:.3g}"))
-            return
+            return None
         rep.max_residual = max(rep.max_residual, resid)
-        if f in (0.0, 1.0):
-            scale = m.column_scale(sr.robot.mechanism.length_scale())
-            dev = float(np.max(np.abs((x - q[k])[free] / scale[free]))) if free else 0.0
-            if not dev <= 1e-6:
-                rep.add(Problem(sr.name, where, f"the continued solution differs from the stored joint values by "
-                                f"{dev:.3g} (scaled): another assembly branch"))
-        self.check_limits(sr, x, where)
+        problems = self.limit_problems(sr, x)
         try:
-            self.check_singularities(sr, x, where, k if f in (0.0, 1.0) else None)
+            measures = sr.robot.singularity_report(x).measures
         except np.linalg.LinAlgError as e:
+            for text in problems:
+                rep.add(Problem(sr.name, where, text))
             rep.add(Problem(sr.name, where, f"the singularity measures cannot be computed ({e})"))
-            return
+            return None
+        problems += self.singularity_problems(sr, measures)
         self.current[sr.name] = x
         self.world.set_group_poses(sr.name, self.geoms[sr.name].poses(sr.T_world_base, m.transforms_numeric(x)))
+        return target[op].copy(), x, measures, problems
 
-    def check_limits(self, sr: SceneRobot, x: np.ndarray, where: str) -> None:
+    def stored_step_problems(self, sr: SceneRobot, x: np.ndarray, measures, k: int) -> list[str]:
+        """At stored step k: the continued solution must be the stored joint values and the stored sigmas the
+        measured ones."""
+        m = sr.robot.model
+        _, q = self.data[sr.name]
+        free = sorted(set(m.active) | set(m.passive))
+        scale = m.column_scale(sr.robot.mechanism.length_scale())
+        dev = float(np.max(np.abs((x - q[k])[free] / scale[free]))) if free else 0.0
+        out = []
+        if not dev <= 1e-6:
+            out.append(f"the continued solution differs from the stored joint values by {dev:.3g} (scaled): "
+                       "another assembly branch")
+        for key in "NAB":
+            stored = float(self.entries[sr.name]["steps"][k]["sigma"][key])
+            if not abs(stored - measures[key].sigma) <= SIGMA_TOL * (1.0 + abs(measures[key].sigma)):
+                out.append(f"the stored sigma({key}) = {stored:.6g} is not the measured {measures[key].sigma:.6g}")
+        return out
+
+    def limit_problems(self, sr: SceneRobot, x: np.ndarray) -> list[str]:
         m = sr.robot.model
         lo, hi, cones = self.tables[sr.name]
+        out = []
         bad = np.nonzero((x < lo - 1e-9) | (x > hi + 1e-9))[0]
         for i in bad[:3]:
-            self.rep.add(Problem(sr.name, where, f"joint limit: {m.variables[i].label} = {x[i]:.6g} outside "
-                                 f"[{lo[i]:.6g}, {hi[i]:.6g}]"))
+            out.append(f"joint limit: {m.variables[i].label} = {x[i]:.6g} outside [{lo[i]:.6g}, {hi[i]:.6g}]")
         for irx, iry, cone, link in cones:
             tilt = math.acos(max(-1.0, min(1.0, math.cos(x[irx]) * math.cos(x[iry]))))
             if tilt > cone + 1e-9:
-                self.rep.add(Problem(sr.name, where, f"cone limit: {link} tilted {math.degrees(tilt):.3f} deg "
-                                     f"beyond its cone {math.degrees(cone):.3f} deg"))
+                out.append(f"cone limit: {link} tilted {math.degrees(tilt):.3f} deg beyond its cone "
+                           f"{math.degrees(cone):.3f} deg")
+        return out
 
-    def check_singularities(self, sr: SceneRobot, x: np.ndarray, where: str, k: int | None) -> None:
-        """Thresholds and working-mode signs at ``x``; at a stored step ``k``, the stored sigmas too."""
-        rep = self.rep
-        ms = sr.robot.singularity_report(x).measures
+    def singularity_problems(self, sr: SceneRobot, measures) -> list[str]:
+        """Thresholds and working-mode signs of the measures of one state (the smallest sigmas recorded)."""
+        rep, out = self.rep, []
         for key in "NAB":
-            rep.min_sigma[sr.name][key] = min(rep.min_sigma[sr.name][key], ms[key].sigma)
-            if not ms[key].sigma >= sr.thresholds[key]:
-                rep.add(Problem(sr.name, where, f"near-singular: sigma({key}) = {ms[key].sigma:.4g} below the "
-                                f"threshold {sr.thresholds[key]:g}"))
-            if k is not None:
-                stored = float(self.entries[sr.name]["steps"][k]["sigma"][key])
-                if not abs(stored - ms[key].sigma) <= SIGMA_TOL * (1.0 + abs(ms[key].sigma)):
-                    rep.add(Problem(sr.name, where, f"the stored sigma({key}) = {stored:.6g} is not the measured "
-                                    f"{ms[key].sigma:.6g}"))
-        signs = (ms["A"].det_sign, ms["B"].det_sign)
+            rep.min_sigma[sr.name][key] = min(rep.min_sigma[sr.name][key], measures[key].sigma)
+            if not measures[key].sigma >= sr.thresholds[key]:
+                out.append(f"near-singular: sigma({key}) = {measures[key].sigma:.4g} below the threshold "
+                           f"{sr.thresholds[key]:g}")
+        signs = (measures["A"].det_sign, measures["B"].det_sign)
         if signs != self.ref_signs[sr.name]:
-            rep.add(Problem(sr.name, where, f"left the working mode: orientation signs {signs} differ from the "
-                            f"working mode's {self.ref_signs[sr.name]}"))
+            out.append(f"left the working mode: orientation signs {signs} differ from the working mode's "
+                       f"{self.ref_signs[sr.name]}")
+        return out
