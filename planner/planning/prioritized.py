@@ -196,10 +196,11 @@ def search_prioritized(scene: Scene, request: SearchRequest, *, order: Sequence[
     if diagnosis:
         return PlanCandidate(False, message, diagnosis, checker=checker, timings=timings)
     run = _PrioritizedRun(scene, checker, robots, request, timings, t0)
-    for k in range(len(robots)):
-        failure = run.plan_robot(k)
-        if failure is not None:
-            return failure
+    with search.deferred_collection():
+        for k in range(len(robots)):
+            failure = run.plan_robot(k)
+            if failure is not None:
+                return failure
     return run.candidate(tasked)
 
 

@@ -54,7 +54,8 @@ from ..exceptions import PlanningError
 from . import spaces
 from .spaces import Layout, OmplSpace, RobotSpace, as_spaces, checked_count, checked_number, interpolate_path
 
-__all__ = ["OPTIMIZING_PLANNERS", "PLANNERS", "Approach", "PlanResult", "PlanStats", "SearchSettings", "plan"]
+__all__ = ["OPTIMIZING_PLANNERS", "PLANNERS", "Approach", "PlanResult", "PlanStats", "SearchSettings",
+           "deferred_collection", "plan"]
 
 PLANNERS = ("RRTConnect", "RRT", "RRTstar", "BITstar", "PRM", "KPIECE1")
 """Planner names accepted by :func:`plan`."""
@@ -418,6 +419,30 @@ def plan(
         return _plan(layout, is_state_valid, check_motion, x_start, x_goal, settings)
 
 
+_deferred = [0]
+"""Open :func:`deferred_collection` blocks: while any is, sessions leave the garbage collection to it."""
+
+
+@contextlib.contextmanager
+def deferred_collection():
+    """One full garbage collection when the block ends instead of one per OMPL session inside it.
+
+    A session ends with ``gc.collect()`` so that OMPL's objects are freed while its log is
+    silenced; a full collection of a process holding symbolic models takes tens of ms, so a
+    caller running many searches in a row (one per robot) collects once, at the end.
+    """
+    _deferred[0] += 1
+    previous_level = ou.getLogLevel()
+    try:
+        yield
+    finally:
+        _deferred[0] -= 1
+        if _deferred[0] == 0:
+            ou.setLogLevel(ou.LOG_NONE)
+            gc.collect()
+            ou.setLogLevel(previous_level)
+
+
 @contextlib.contextmanager
 def _ompl_session(seed: int | None, verbose: bool):
     """OMPL reseeded and as talkative as asked; on the way out its objects freed, its log level restored."""
@@ -434,7 +459,8 @@ def _ompl_session(seed: int | None, verbose: bool):
         _drop_ompl_references(e.__traceback__)
         raise
     finally:
-        gc.collect()  # OMPL's destructors run silenced too
+        if not _deferred[0]:
+            gc.collect()  # OMPL's destructors run silenced too
         ou.setLogLevel(previous_level)
 
 
