@@ -70,6 +70,7 @@ class RobotChecker:
         self.free = np.array(sorted(set(m.active) | set(m.passive)), dtype=int)
         self.x_ref = self.analysis.x.copy()
         self.length = robot.mechanism.length_scale()
+        self._free_scale = m.column_scale(self.length)[self.free]
         self.thresholds = dict(sr.thresholds)
         n = m.n_variables
         self.lower = np.full(n, -np.inf)
@@ -298,8 +299,10 @@ class RobotChecker:
 
     def same_branch(self, x1: np.ndarray, x2: np.ndarray) -> bool:
         """Two joint solutions are the same (no branch jump): joint values agree to 1e-6 (scaled)."""
-        d = (x1 - x2)[self.free] / self.model.column_scale(self.length)[self.free]
-        return bool(np.max(np.abs(d)) < 1e-6) if d.size else True
+        free = self.free
+        if not free.size:
+            return True
+        return bool(np.max(np.abs((x1[free] - x2[free]) / self._free_scale)) < 1e-6)
 
 
 @numba.njit(cache=True)

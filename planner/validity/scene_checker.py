@@ -132,6 +132,8 @@ class SceneChecker:
         self._op_scale = np.concatenate([[r.robot.mechanism.length_scale() if r.robot.model.variables[j].is_length
                                           else 1.0 for j in r.robot.model.operational] for r in self.moving] or [[]])
         """Each flat coordinate's scale in :meth:`segment_length`: its robot's characteristic length, or 1 (angles)."""
+        self._edge_out = (np.zeros(1, dtype=np.int64), np.zeros(3, dtype=np.int64), np.zeros(4))
+        """The compiled edge's outputs (states solved; refusal's outcome, robot, step; its fractions), reused."""
         self._rakes: dict[int, np.ndarray] = {}
         """rake_order(n, RAKE) by n, as the compiled edge takes it."""
         self.walk = "compiled" if self.fused is not None else "python"
@@ -469,7 +471,8 @@ class SceneChecker:
             X[i, :len(s.x)] = s.x
         S = np.array([s.det_signs for s in start], dtype=np.int64).reshape(len(start), 2)
         settings = np.array([max_depth, self.sweep_step, self.clearance_cap, CLEARANCE_ACCURACY])
-        counts, res, resf = np.zeros(1, dtype=np.int64), np.zeros(3, dtype=np.int64), np.zeros(4)
+        counts, res, resf = self._edge_out
+        counts[0] = 0
         rake = self._rakes.get(n)
         if rake is None:
             rake = self._rakes[n] = np.array(rake_order(n, RAKE), dtype=np.int64)
