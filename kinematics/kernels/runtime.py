@@ -267,10 +267,13 @@ class Kernels:
     def ik_within(self, x_op, guess, params, x_out, info, lo, hi, cone_rx, cone_ry, cone_cos) -> int:
         """Inverse kinematics against the caller's limits, tested before the measures (``solve_within``).
 
-        Uses a workspace held by this object: one call at a time (a thread of its own needs
-        its own ``Kernels``, or ``solve_within_kernel`` with :meth:`new_workspace`).
+        Uses a workspace this object keeps for each thread that calls it.
         """
-        wf, wi = self._workspace
+        held = self._workspaces
+        workspace = getattr(held, "ws", None)
+        if workspace is None:
+            workspace = held.ws = self.new_workspace()
+        wf, wi = workspace
         return self._solve_within(x_op, guess, params, x_out, info, layout.IK, self.gf, self.gi, lo, hi, cone_rx,
                                   cone_ry, cone_cos, wf, wi)
 
@@ -279,8 +282,8 @@ class Kernels:
         return entry("new_workspace")(self.gi)
 
     @functools.cached_property
-    def _workspace(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.new_workspace()
+    def _workspaces(self) -> threading.local:
+        return threading.local()
 
     def fk(self, q_a, guess, params, x_out, info) -> int:
         """Forward kinematics: ``solve(q_a, guess, params, x_out, info, FK)``."""

@@ -219,7 +219,6 @@ class FusedStates:
         return verdicts, outs, sigmas, hits
 
 
-
 def _fast_entry(dispatcher, head: np.ndarray):
     """``x -> dispatcher(x, head)`` through the compiled entry point of its one signature.
 
