@@ -117,3 +117,18 @@ def test_the_compiled_batch_gives_is_valid_verdicts_and_counts(name):
         np.testing.assert_array_equal(batch.rejections.examples[key], example)
     assert batch.n_checks == single.n_checks == len(states)
     assert sum(batch.rejections.states.values()) > 0
+
+
+def test_a_state_of_the_wrong_length_is_an_error_and_nan_a_refusal():
+    """The one-call check reads x's memory directly: a state of another length is refused with the length the
+    scene's moving robots need, before any compiled code runs; a NaN state is a kinematic refusal."""
+    checker = SceneChecker(load_scene(SCENES / "tripod-cell.toml"), moving=["tripod_a"])
+    assert checker.fused is not None
+    for bad in (np.zeros(2), np.zeros(4), np.zeros((1, 3))):
+        with pytest.raises(ValueError, match=r"a state has 3 coordinates .* got shape"):
+            checker.is_valid(bad)
+    before = sum(checker.rejections.states.values())
+    assert not checker.is_valid(np.array([np.nan, 30.0, 23.0]))
+    assert sum(checker.rejections.states.values()) == before + 1
+    assert checker.is_valid(np.array([5.0, 30.0, 23.0]))  # the task's start, list or array alike
+    assert checker.is_valid([5.0, 30.0, 23.0])
