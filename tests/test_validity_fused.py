@@ -7,7 +7,6 @@ import pytest
 
 from kinematics import kernels as kn
 from planner import SceneChecker, load_scene
-from planner.validity.robot_checker import within_limits
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 
@@ -17,6 +16,14 @@ def _unfused(scene, moving=None) -> SceneChecker:
     checker = SceneChecker(scene, moving=moving)
     checker.fused = None
     return checker
+
+
+def _inside(rc, x) -> bool:
+    """Whether x is within the robot checker's bounds (1e-12 of slack) and cones, in numpy (the kernels' test
+    is what is checked)."""
+    in_bounds = bool(np.all((x >= rc.lower - 1e-12) & (x <= rc.upper + 1e-12)))
+    cones = zip(rc.cone_rx, rc.cone_ry, rc.cone_cos, strict=True)
+    return in_bounds and all(np.cos(x[i]) * np.cos(x[j]) >= c for i, j, c in cones)
 
 
 def _uniform(checker, rng, n):
@@ -61,7 +68,7 @@ def test_limits_are_tested_before_the_measures_in_the_documented_order(name):
             full = kernels.ik(x_op, rc.x_ref, rc.params, x_full, info_full)
             status = kernels.ik_within(x_op, rc.x_ref, rc.params, rc._x, rc._info, lo, hi, rc.cone_rx, rc.cone_ry,
                                        rc.cone_cos)
-            inside = within_limits(x_full, rc.lower, rc.upper, rc.cone_rx, rc.cone_ry, rc.cone_cos)
+            inside = _inside(rc, x_full)
             if full & kn.S_NOT_CONVERGED:
                 expected = "closure"
             elif not inside:

@@ -25,6 +25,7 @@ Entry points (compiled on first use for one signature, cached on disk):
 - ``solve_within(..., gf, gi, lo, hi, cone_rx, cone_ry, cone_cos, wf, wi) -> status``: the same, the
   caller's limits tested before the measures;
 - ``solve_batch(T, G, params, X_out, INFO, ST, mode, gf, gi)`` (parallel over rows);
+- ``within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos) -> bool``: the limit test of the solves;
 - ``evaluate(x, f, J, gf, gi)``: F and E_k at one state; ``evaluate_batch(X, F, E, gf, gi)``;
 - ``eliminate(x, Es, O, A, B, gf, gi) -> sigma_N``: scaled E_k, oriented O, A, B;
 - ``weld_traces(x, w, gf, gi)``.
@@ -508,6 +509,12 @@ def solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_
 def solve_in(target, guess, params, x_out, info, mode, gf, gi, wf, wi):
     """:func:`solve` in the caller's workspace ``wf``, ``wi`` (``new_workspace(gi)``), reused call after call."""
     return solve_with(target, guess, params, x_out, info, mode, gf, gi, wf, wi)
+
+
+@njit(cache=True, error_model="numpy")
+def within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos):
+    """Whether x (n_x,) lies within [lo, hi] and every cone (cos rx cos ry >= cone_cos): the solve's own test."""
+    return rt.limit_code(x, lo, hi, cone_rx, cone_ry, cone_cos) < 0
 
 
 @njit(cache=True, error_model="numpy")

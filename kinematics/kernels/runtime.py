@@ -56,6 +56,7 @@ SIGNATURES = {
     "solve_within": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1, _F1, _F1, _I1, _I1, _F1, _F1, _I1),
     "solve_in": (_F1, _F1, _F1, _F1, _F1, types.int64, _F1, _I1, _F1, _I1),
     "new_workspace": (_I1,),
+    "within_limits": (_F1, _F1, _F1, _I1, _I1, _F1),
     "solve_batch": (_F2, _F2, _F1, _F2, _F2, _I1, types.int64, _F1, _I1),
     "evaluate": (_F1, _F1, _F2, _F1, _I1),
     "evaluate_batch": (_F2, _F2, _F3, _F1, _I1),
@@ -79,6 +80,22 @@ a caller that binds a robot's ``Kernels.gf`` and ``Kernels.gi`` calls it as :met
 solve_in_kernel = routines.solve_in
 """The shared compiled ``solve_in(target, guess, params, x_out, info, mode, gf, gi, wf, wi)``: ``solve_kernel`` in
 the caller's workspace ``wf, wi`` (:meth:`Kernels.new_workspace`)."""
+
+within_limits_kernel = routines.within_limits
+"""The shared compiled ``within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos) -> bool`` (the solves' own limit
+test), for other compiled code; from Python call :func:`within_limits`."""
+
+
+def within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos) -> bool:
+    """Whether the joint vector x is within [lo, hi] and every cone (cos rx cos ry >= cone_cos), by the test
+    the solves use (contiguous float64 / int64 arrays)."""
+    global _within_limits
+    if _within_limits is None:
+        _within_limits = entry("within_limits")
+    return _within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos)
+
+
+_within_limits = None
 
 solve_within_kernel = routines.solve_within
 """The shared compiled ``solve_within(target, guess, params, x_out, info, mode, gf, gi, lo, hi, cone_rx, cone_ry,

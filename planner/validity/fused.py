@@ -25,7 +25,14 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from kinematics import attached_poses, guard_linked_cache, link_poses, solve_in_kernel, solve_within_kernel
+from kinematics import (
+    attached_poses,
+    guard_linked_cache,
+    link_poses,
+    solve_in_kernel,
+    solve_within_kernel,
+    within_limits_kernel,
+)
 from kinematics import kernels as kn
 
 from ..geometry.broadphase import world_clearance, world_hit, world_mesh_count, world_poses, world_touch
@@ -37,6 +44,43 @@ COLUMNS = ("gf", "n_gf", "gi", "n_gi", "params", "guess", "x", "n_x", "info", "n
            "target", "radii", "wf", "n_wf", "wi", "n_wi")
 """Columns of the robot table: the address (or size) of each array a robot's part of the state check reads."""
 _C = {name: k for k, name in enumerate(COLUMNS)}
+# the columns the compiled code reads, by name (numba takes them as constants)
+_GF = COLUMNS.index("gf")
+_N_GF = COLUMNS.index("n_gf")
+_GI = COLUMNS.index("gi")
+_N_GI = COLUMNS.index("n_gi")
+_PARAMS = COLUMNS.index("params")
+_GUESS = COLUMNS.index("guess")
+_X = COLUMNS.index("x")
+_N_X = COLUMNS.index("n_x")
+_INFO = COLUMNS.index("info")
+_N_INFO = COLUMNS.index("n_info")
+_LOWER = COLUMNS.index("lower")
+_UPPER = COLUMNS.index("upper")
+_CONE_RX = COLUMNS.index("cone_rx")
+_CONE_RY = COLUMNS.index("cone_ry")
+_CONE_COS = COLUMNS.index("cone_cos")
+_N_CONES = COLUMNS.index("n_cones")
+_KIND = COLUMNS.index("kind")
+_FATHER = COLUMNS.index("father")
+_PLACEMENT = COLUMNS.index("placement")
+_VAR = COLUMNS.index("var")
+_LINKS = COLUMNS.index("links")
+_N_LINKS = COLUMNS.index("n_links")
+_T_WORLD_BASE = COLUMNS.index("T_world_base")
+_SCALE = COLUMNS.index("scale")
+_SHAPE_LINK = COLUMNS.index("shape_link")
+_T_LINK_SHAPE = COLUMNS.index("T_link_shape")
+_N_SHAPES = COLUMNS.index("n_shapes")
+_FIRST_ROW = COLUMNS.index("first_row")
+_FIRST_OP = COLUMNS.index("first_op")
+_N_OP = COLUMNS.index("n_op")
+_TARGET = COLUMNS.index("target")
+_RADII = COLUMNS.index("radii")
+_WF = COLUMNS.index("wf")
+_N_WF = COLUMNS.index("n_wf")
+_WI = COLUMNS.index("wi")
+_N_WI = COLUMNS.index("n_wi")
 _IK = kn.IK
 _N_PARAMS = kn.N_PARAMS
 
@@ -59,20 +103,40 @@ def _ints(address, shape):
     return numba.carray(_pointer(address), shape, np.int64)
 
 
+@numba.njit(cache=True, inline="always")
+def _target(x, r):
+    """Robot row ``r``'s operational coordinates, copied out of the flat state x into its target array."""
+    n_op = r[_N_OP]
+    target = _floats(r[_TARGET], (n_op,))
+    for a in range(n_op):
+        target[a] = x[r[_FIRST_OP] + a]
+    return target
+
+
+@numba.njit(cache=True, inline="always")
+def _limits(r):
+    """Robot row ``r``'s bounds (with their slack) and cones: lo, hi, cone_rx, cone_ry, cone_cos."""
+    n_x, n_cones = r[_N_X], r[_N_CONES]
+    return (_floats(r[_LOWER], (n_x,)), _floats(r[_UPPER], (n_x,)), _ints(r[_CONE_RX], (n_cones,)),
+            _ints(r[_CONE_RY], (n_cones,)), _floats(r[_CONE_COS], (n_cones,)))
+
+
+@numba.njit(cache=True, inline="always")
+def _kernel_arrays(r):
+    """Robot row ``r``'s params, info, geometry (gf, gi) and workspace (wf, wi)."""
+    return (_floats(r[_PARAMS], (_N_PARAMS,)), _floats(r[_INFO], (r[_N_INFO],)), _floats(r[_GF], (r[_N_GF],)),
+            _ints(r[_GI], (r[_N_GI],)), _floats(r[_WF], (r[_N_WF],)), _ints(r[_WI], (r[_N_WI],)))
+
+
 @numba.njit(cache=True)
 def _robot_part(x, r, P):
     """One robot (its table row ``r``): solve (limits before measures), poses into P's rows. Returns 0 or the
     kernel status (S_LIMITS alone: solved but out of a limit)."""
-    n_x, n_cones, n_op = r[7], r[15], r[29]
-    target = _floats(r[30], (n_op,))
-    for a in range(n_op):
-        target[a] = x[r[28] + a]
-    q = _floats(r[6], (n_x,))
-    status = solve_within_kernel(target, _floats(r[5], (n_x,)), _floats(r[4], (_N_PARAMS,)), q,
-                                 _floats(r[8], (r[9],)), _IK, _floats(r[0], (r[1],)), _ints(r[2], (r[3],)),
-                                 _floats(r[10], (n_x,)), _floats(r[11], (n_x,)), _ints(r[12], (n_cones,)),
-                                 _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,)), _floats(r[32], (r[33],)),
-                                 _ints(r[34], (r[35],)))
+    q = _floats(r[_X], (r[_N_X],))
+    params, info, gf, gi, wf, wi = _kernel_arrays(r)
+    lo, hi, cone_rx, cone_ry, cone_cos = _limits(r)
+    status = solve_within_kernel(_target(x, r), _floats(r[_GUESS], (r[_N_X],)), params, q, info, _IK, gf, gi, lo, hi,
+                                 cone_rx, cone_ry, cone_cos, wf, wi)
     if status != 0:
         return status
     _pose(q, r, P)
@@ -82,13 +146,14 @@ def _robot_part(x, r, P):
 @numba.njit(cache=True)
 def _pose(q, r, P):
     """Robot row ``r``'s shape poses at joint vector q into its rows of P."""
-    n_links, n_shapes = r[21], r[26]
-    T = _floats(r[20], (n_links, 4, 4))
-    link_poses(q, _ints(r[16], (n_links,)), _ints(r[17], (n_links,)), _floats(r[18], (n_links, 4, 4)),
-               _ints(r[19], (n_links, 6)), T)
-    first = r[27]
-    attached_poses(T, _floats(r[22], (4, 4)), _floats(r[23], (1,))[0], _ints(r[24], (n_shapes,)),
-                   _floats(r[25], (n_shapes, 4, 4)), P[first:first + n_shapes])
+    n_links, n_shapes = r[_N_LINKS], r[_N_SHAPES]
+    T = _floats(r[_LINKS], (n_links, 4, 4))
+    link_poses(q, _ints(r[_KIND], (n_links,)), _ints(r[_FATHER], (n_links,)),
+               _floats(r[_PLACEMENT], (n_links, 4, 4)), _ints(r[_VAR], (n_links, 6)), T)
+    first = r[_FIRST_ROW]
+    attached_poses(T, _floats(r[_T_WORLD_BASE], (4, 4)), _floats(r[_SCALE], (1,))[0],
+                   _ints(r[_SHAPE_LINK], (n_shapes,)), _floats(r[_T_LINK_SHAPE], (n_shapes, 4, 4)),
+                   P[first:first + n_shapes])
 
 
 @numba.njit(cache=True)
@@ -151,7 +216,7 @@ def scene_states(X, table, F, I, verdicts, outs, sigmas, hits):
         outs[s, 0], outs[s, 1] = out[0], out[1]
         hits[s, 0], hits[s, 1] = -1, -1
         if out[0] >= 0:
-            info = _floats(table[out[0], 8], (table[out[0], 9],))
+            info = _floats(table[out[0], _INFO], (table[out[0], _N_INFO],))
             for a in range(3):
                 sigmas[s, a] = info[_SIGMAS[a]]
         elif out[1] == 1:
@@ -248,29 +313,13 @@ _DET_A, _DET_B = kn.I_DET_A, kn.I_DET_B
 def _edge_solve(x, r, guess, q):
     """Robot row ``r`` at the flat state x, continued from ``guess``, into q: the kernel's status, S_LIMITS added
     for a solution out of the limits (tested after the measures, as the motion rules read the working mode)."""
-    n_x, n_cones, n_op = r[7], r[15], r[29]
-    target = _floats(r[30], (n_op,))
-    for a in range(n_op):
-        target[a] = x[r[28] + a]
-    info = _floats(r[8], (r[9],))
-    status = solve_in_kernel(target, guess, _floats(r[4], (_N_PARAMS,)), q, info, _IK, _floats(r[0], (r[1],)),
-                             _ints(r[2], (r[3],)), _floats(r[32], (r[33],)), _ints(r[34], (r[35],)))
-    if status == 0 and _out_of_limits(q, _floats(r[10], (n_x,)), _floats(r[11], (n_x,)),
-                                      _ints(r[12], (n_cones,)), _ints(r[13], (n_cones,)), _floats(r[14], (n_cones,))):
-        status = _LIMITS
+    params, info, gf, gi, wf, wi = _kernel_arrays(r)
+    status = solve_in_kernel(_target(x, r), guess, params, q, info, _IK, gf, gi, wf, wi)
+    if status == 0:
+        lo, hi, cone_rx, cone_ry, cone_cos = _limits(r)
+        if not within_limits_kernel(q, lo, hi, cone_rx, cone_ry, cone_cos):
+            status = _LIMITS
     return status
-
-
-@numba.njit(cache=True)
-def _out_of_limits(q, lo, hi, cone_rx, cone_ry, cone_cos):
-    """Whether q is out of [lo, hi] (bounds with their slack) or a cone."""
-    for i in range(q.shape[0]):
-        if q[i] < lo[i] or q[i] > hi[i]:
-            return True
-    for j in range(cone_rx.shape[0]):
-        if np.cos(q[cone_rx[j]]) * np.cos(q[cone_ry[j]]) < cone_cos[j]:
-            return True
-    return False
 
 
 @numba.njit(cache=True)
@@ -299,8 +348,8 @@ def _rake(a, b, n, rake, table, F, I, X0, Q, x, counts, res):
         decided = True
         for i in range(table.shape[0]):
             r = table[i]
-            q = Q[i, :r[7]]
-            status = _edge_solve(x, r, X0[i, :r[7]], q)
+            q = Q[i, :r[_N_X]]
+            status = _edge_solve(x, r, X0[i, :r[_N_X]], q)
             if status & _UNDECIDED:
                 decided = False
                 break
@@ -327,13 +376,13 @@ def _first_steps(a, b, n, table, P, X, Q, x, kept, sweep_step):
     sweep = 0.0
     for i in range(table.shape[0]):
         r = table[i]
-        q = Q[i, :r[7]]
-        if _edge_solve(x, r, X[i, :r[7]], q) != 0:
+        q = Q[i, :r[_N_X]]
+        if _edge_solve(x, r, X[i, :r[_N_X]], q) != 0:
             return n
         _pose(q, r, P)
-        first, n_shapes = r[27], r[26]
+        first, n_shapes = r[_FIRST_ROW], r[_N_SHAPES]
         sweep = max(sweep, sweep_bound(kept[first:first + n_shapes], P[first:first + n_shapes],
-                                       _floats(r[31], (n_shapes,))))
+                                       _floats(r[_RADII], (n_shapes,))))
     return n * max(1, int(min(np.ceil(sweep / sweep_step), 256.0)))
 
 
@@ -345,11 +394,11 @@ def _walk_step(a, b, t, depth, table, F, I, X, S, Q, SQ, kept, x, state, setting
     _at(a, b, t, x)
     for i in range(table.shape[0]):
         r = table[i]
-        q = Q[i, :r[7]]
-        if _edge_solve(x, r, X[i, :r[7]], q) != 0:
+        q = Q[i, :r[_N_X]]
+        if _edge_solve(x, r, X[i, :r[_N_X]], q) != 0:
             res[0], res[1] = WALK_STATE, i
             return WALK_STATE
-        info = _floats(r[8], (r[9],))
+        info = _floats(r[_INFO], (r[_N_INFO],))
         SQ[i, 0], SQ[i, 1] = int(info[_DET_A]), int(info[_DET_B])
         for c in range(2):
             if S[i, c] != 0 and SQ[i, c] != 0 and S[i, c] != SQ[i, c]:
@@ -358,9 +407,9 @@ def _walk_step(a, b, t, depth, table, F, I, X, S, Q, SQ, kept, x, state, setting
     first_sweep, second_sweep = 0.0, 0.0
     for i in range(table.shape[0]):
         r = table[i]
-        _pose(Q[i, :r[7]], r, P)
-        first, n_shapes = r[27], r[26]
-        s = sweep_bound(kept[first:first + n_shapes], P[first:first + n_shapes], _floats(r[31], (n_shapes,)))
+        _pose(Q[i, :r[_N_X]], r, P)
+        first, n_shapes = r[_FIRST_ROW], r[_N_SHAPES]
+        s = sweep_bound(kept[first:first + n_shapes], P[first:first + n_shapes], _floats(r[_RADII], (n_shapes,)))
         if s > first_sweep:
             first_sweep, second_sweep = s, first_sweep
         elif s > second_sweep:
@@ -385,7 +434,7 @@ def _walk_step(a, b, t, depth, table, F, I, X, S, Q, SQ, kept, x, state, setting
             for v in range(4):
                 kept[i, u, v] = P[i, u, v]
     for i in range(table.shape[0]):
-        for j in range(table[i, 7]):
+        for j in range(table[i, _N_X]):
             X[i, j] = Q[i, j]
         S[i, 0], S[i, 1] = SQ[i, 0], SQ[i, 1]
     state[0] = d
@@ -421,7 +470,7 @@ def scene_edge(a, b, n, rake, table, F, I, X, S, settings, counts, res, resf):
         return outcome
     P = world_poses(F, I)
     for i in range(table.shape[0]):
-        _pose(X[i, :table[i, 7]], table[i], P)
+        _pose(X[i, :table[i, _N_X]], table[i], P)
     kept = P.copy()
     state = np.empty(1)
     state[0] = _clearance(F, I, settings[2], settings[3])

@@ -5,10 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from kinematics import KINDS, Chain, JointKind, SerialLink, solve_closure
+from kinematics import KINDS, Chain, JointKind, SerialLink, solve_closure, within_limits
 from kinematics import kernels as kn
 
 from ..scene import SceneRobot
@@ -109,7 +108,7 @@ class RobotChecker:
             # limits are checked here, with the scene's overrides, not with the robot file's
             self.params = self.kernels.params(thresholds=self.thresholds, check_limits=False, max_iter=30)
             self._x, self._info = self.kernels.new_outputs()
-        # within_limits' slack, folded into the bounds the kernels test before the measures
+        # 1e-12 of slack on every bound, folded in: the bounds every limit test here reads
         self.lower_slack = self.lower - 1e-12
         self.upper_slack = self.upper + 1e-12
 
@@ -193,7 +192,7 @@ class RobotChecker:
         status = self.kernels.ik(x_op, guess, self.params, self._x, self._info)
         if status & _UNDECIDED:
             return None, False
-        if status != 0 or not within_limits(self._x, self.lower, self.upper, self.cone_rx, self.cone_ry,
+        if status != 0 or not within_limits(self._x, self.lower_slack, self.upper_slack, self.cone_rx, self.cone_ry,
                                             self.cone_cos):
             return None, True
         return self._x.copy(), False
@@ -248,8 +247,8 @@ class RobotChecker:
         kn, info = self.kn, self._info
         status = self.kernels.ik(x_op, guess, self.params, self._x, info)
         signs = (int(info[kn.I_DET_A]), int(info[kn.I_DET_B]))
-        if status != 0 or not within_limits(self._x, self.lower, self.upper, self.cone_rx, self.cone_ry,
-                                              self.cone_cos):
+        if status != 0 or not within_limits(self._x, self.lower_slack, self.upper_slack, self.cone_rx, self.cone_ry,
+                                            self.cone_cos):
             return None, signs
         return self._x.copy(), signs
 
@@ -303,15 +302,3 @@ class RobotChecker:
         if not free.size:
             return True
         return bool(np.max(np.abs((x1[free] - x2[free]) / self._free_scale)) < 1e-6)
-
-
-@numba.njit(cache=True)
-def within_limits(x, lo, hi, cone_rx, cone_ry, cone_cos):
-    """Whether joint vector x lies within [lo, hi] (1e-12 slack) and every cone (cos rx cos ry >= cone_cos)."""
-    for i in range(x.shape[0]):
-        if x[i] < lo[i] - 1e-12 or x[i] > hi[i] + 1e-12:
-            return False
-    for j in range(cone_rx.shape[0]):
-        if math.cos(x[cone_rx[j]]) * math.cos(x[cone_ry[j]]) < cone_cos[j]:
-            return False
-    return True
