@@ -39,6 +39,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
+from kinematics import kernels as kn  # noqa: E402
 from planner import SceneChecker, load_scene, task_vector  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -228,6 +229,65 @@ def _scene_file(k: int) -> Path:
     return path
 
 
+# ---------------------------------------------------------------------------- parts
+
+def robot_part_rows(scene: str, name: str, n: int, rng: np.random.Generator) -> list[dict]:
+    """:func:`part_rows`' rows of one robot, on n states uniform in its bounds."""
+    checker = SceneChecker(load_scene(SCENES / f"{scene}.toml"), moving=[name])
+    rc = checker.checkers[name]
+    k = rc.kernels
+    states = [np.ascontiguousarray(x) for x in uniform_states(checker, n, rng)]
+    x, info = k.new_outputs()
+    unseeded = k.params(thresholds=rc.thresholds, check_limits=False, max_iter=30, seed_legs=False)
+    no_measures = k.params(thresholds=rc.thresholds, check_limits=False, max_iter=30, measure=False)
+    rows = []
+    for label, params in (("seeded", rc.params), ("unseeded", unseeded)):
+        iterations = []
+        for s in states:
+            k.ik(s, rc.x_ref, params, x, info)
+            iterations.append(info[kn.I_ITERATIONS])
+        rows.append({"scene": scene, "case": f"{name} IK Newton iterations, {label}",
+                     "value": float(np.mean(iterations)), "unit": "iterations"})
+    for label, params in (("with the measures", rc.params), ("without the measures", no_measures)):
+        rows.append({"scene": scene, "case": f"{name} IK {label}", "unit": "us",
+                     "value": per_call_us(lambda s, p=params: k.ik(s, rc.x_ref, p, x, info), states)})
+    rows.append({"scene": scene, "case": f"{name} chain walk ({len(rc.chain.names)} links)", "unit": "us",
+                 "value": per_call_us(lambda _: rc.chain.poses_into(rc.x_ref), states)})
+    return rows
+
+
+def part_rows(n: int, rng: np.random.Generator) -> list[dict]:
+    """Where a check's time goes, called from Python (``value`` in ``unit``): Newton iterations with and without
+    the closed-form legs, the chain walk, a solve with and without the measures (3-SPS, Delta), and the Python
+    around an edge (a ``motion_valid`` call against the compiled ``scene_edge`` inside it)."""
+    import planner.validity.fused as edge
+
+    rows = robot_part_rows("tripod-cell", "tripod_a", n, rng) + robot_part_rows("delta-pair", "delta_a", n, rng)
+    checker = SceneChecker(load_scene(SCENES / "tripod-cell.toml"), moving=["tripod_a"])
+    edges = valid_edges(checker, n // 20, rng, 0.2)
+    inside = [0.0]
+    compiled_edge = edge.scene_edge
+
+    def timed(*args):
+        t0 = time.perf_counter()
+        try:
+            return compiled_edge(*args)
+        finally:
+            inside[0] += time.perf_counter() - t0
+
+    checker.motion_valid(*edges[0])
+    edge.scene_edge = timed
+    try:
+        whole = per_call_us(lambda e: checker.motion_valid(*e), edges, repeats=1)
+    finally:
+        edge.scene_edge = compiled_edge
+    rows.append({"scene": "tripod-cell", "case": "tripod_a motion_valid, whole call", "unit": "us",
+                 "value": whole})
+    rows.append({"scene": "tripod-cell", "case": "tripod_a motion_valid, Python around scene_edge", "unit": "us",
+                 "value": whole - inside[0] / len(edges) * 1e6})
+    return rows
+
+
 # ---------------------------------------------------------------------------- agreement
 
 def posed_states(checker: SceneChecker, n: int, rng: np.random.Generator) -> list[list[np.ndarray]]:
@@ -381,6 +441,9 @@ def print_rows(rows: list[dict]) -> None:
     if 1 in scale and 8 in scale:
         print(f"8 robots / 1 robot, compiled: {scale[8] / scale[1]:.1f}x the per-check cost")
     for r in rows:
+        if "unit" in r:
+            print(f"{r['scene']:<16} {r['case']:<52} {r['value']:>9.2f} {r['unit']}")
+    for r in rows:
         if r["case"] == "agreement with fcl":
             print(f"{r['scene']:<16} agreement: {r['random_disagreements']} / {r['random_states']} random states "
                   f"({r['random_colliding']} colliding), {r['near_disagreements']} / {r['near_states']} within 1 mm "
@@ -397,7 +460,7 @@ def main() -> int:
     p.add_argument("--edges", type=int, default=200, help="valid edges timed")
     p.add_argument("--agreement", type=int, default=100_000, help="random states per shipped scene")
     p.add_argument("--near", type=int, default=10_000, help="near-contact states per shipped scene")
-    p.add_argument("--only", choices=("single", "edges", "scaling", "agreement"), help="run one section")
+    p.add_argument("--only", choices=("single", "edges", "scaling", "parts", "agreement"), help="run one section")
     p.add_argument("--json", help="write the rows to this file")
     p.add_argument("--write-octet", metavar="FILE", help="write the 8-tripod scene and exit")
     args = p.parse_args()
@@ -406,7 +469,7 @@ def main() -> int:
         return 0
     rng = np.random.default_rng(0)
     sections = {"single": lambda: single_state_rows(args.states, rng), "edges": lambda: edge_rows(args.edges, rng),
-                "scaling": lambda: scaling_rows(args.states, rng),
+                "scaling": lambda: scaling_rows(args.states, rng), "parts": lambda: part_rows(args.states // 3, rng),
                 "agreement": lambda: agreement_rows(args.agreement, args.near, rng)}
     rows = []
     for name, run in sections.items():
