@@ -136,12 +136,16 @@ BAD_INPUTS = [
      r"pareto\.y: unknown metric column 'speed'; the study's metrics give: workspace_fraction"),
     (lambda t: t.replace("[metrics.workspace]\nresolution = 5\n", ""),
      r"metrics\.margins: margins are measured over the valid states of the workspace grid"),
+    (lambda t: t.replace("range = [40.0, 60.0]", f"range = [40, {10 ** 300}]"),
+     r"parameters\[0\]\.range\[1\]: expected a finite number in \[-1e6, 1e6\], got 1000"),
+    (lambda t: "x = " + "[" * 5000 + "]" * 5000 + "\n" + t, r"arrays or tables nested too deep to read"),
 ]
 
 
 @pytest.mark.parametrize(("edit", "message"), BAD_INPUTS)
 def test_bad_study_files_are_refused_with_their_place(tmp_path, edit, message):
-    """Unknown parameters, metrics, design sets or columns and empty ranges are errors naming the file and key."""
+    """Unknown parameters, metrics, design sets or columns, empty ranges, a number too large for a float and
+    nesting too deep for the TOML reader are errors naming the file (and the key where there is one)."""
     path = write_study(tmp_path, edit(study_text()))
     with pytest.raises(StudyError, match=message) as info:
         load_study(path)
@@ -257,14 +261,10 @@ def test_the_local_cluster_gives_the_rows_of_a_serial_loop(tmp_path):
     assert steady(a) == steady(b)
     assert len(a) == 6 and all(r["status"] == "ok" for r in a)
     assert [r["design"] for r in b] == [str(i) for i in range(6)]
-    assert {r["worker"] for r in b} <= set(dask_workers_seen(b)) and all(r["worker"].startswith("tcp://") for r in b)
+    assert all(r["worker"].startswith("tcp://") for r in b)
     assert parallel.plot is not None and parallel.plot.stat().st_size > 1000
     doc = json.loads((tmp_path / "dask" / "study.json").read_text())
     assert doc["study_sha256"] == study.sha256 and doc["plan_seeds"] == [0, 1] and doc["finished"]
-
-
-def dask_workers_seen(rows: list[dict[str, str]]) -> list[str]:
-    return sorted({r["worker"] for r in rows})
 
 
 def test_a_rerun_skips_what_is_done(tmp_path):

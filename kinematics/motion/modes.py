@@ -53,7 +53,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..analysis.singularity import DEFAULT_THRESHOLD
 from ..description.topology import MobileLink
 from ..exceptions import KinematicsError
 from ..kernels import layout as kn
@@ -340,11 +339,6 @@ def _differences(robot, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return d
 
 
-def scaled_gap(robot, a: np.ndarray, b: np.ndarray) -> float:
-    """Scaled max-norm distance between two configurations (angles mod 2 pi)."""
-    return float(np.max(np.abs(_differences(robot, a, b)))) if len(a) else 0.0
-
-
 def _labelled(robot, kind: str, solutions: list[np.ndarray], end: np.ndarray | None) -> tuple[Mode, ...]:
     """Measure every solution, give it its signature and label, mark the continuation's end."""
     k = robot.kernels
@@ -424,9 +418,8 @@ def _in_mode(robot, kind: str, values, guess, mode_check: str, thresholds, optio
     fixed = k.active if kind == "assembly" else k.operational
     target = sol.x[fixed] if sol.converged else target_vector(robot, values, fixed, "q_a" if kind == "assembly"
                                                               else "x_op")
-    th = {"N": DEFAULT_THRESHOLD, "A": DEFAULT_THRESHOLD, "B": DEFAULT_THRESHOLD, **(thresholds or {})}
     motion = simulate_motion(robot, [target], drive="actuators" if kind == "assembly" else "platform",
-                             start=k.x_ref, samples=1, check_limits=False, thresholds=th,
+                             start=k.x_ref, samples=1, check_limits=False, thresholds=thresholds,
                              tol=options.get("tol", kn.DEFAULT_TOL))
     if motion.completed:
         if sol.converged and same_pose(robot, sol.x, motion.x[-1]):

@@ -458,7 +458,6 @@ class CompiledWorld:
         self.static_mesh_pairs: list[tuple[int, int, int]] = []
         """(group, own static row, other static row) pairs with a mesh, for fcl (see :meth:`freeze_static`)."""
         self.set_active(None)
-        self.frozen = False
 
     def _fv(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
         size = math.prod(shape)
@@ -499,7 +498,6 @@ class CompiledWorld:
                     self.static_mesh_pairs.append((g, i, j))
                 else:  # the gap, not the depth: contact (or the clearance) is all that counts
                     gaps[g] = min(gaps[g], _static_gap(kinds, sizes, offsets, self.P, i, j) - self.need(i, j))
-        self.frozen = True
 
     def need(self, i: int, j: int) -> float:
         """The safety distance of rows i and j [m]: the larger of theirs."""

@@ -89,25 +89,31 @@ def load_scene(path: str | Path, *, numbers: Mapping[str, float] | None = None,
 
 def read_scene_data(path: str | Path) -> tuple[dict[str, Any], str]:
     """A scene file's TOML, parsed and bounded in structure (not yet validated), and the sha256 of its bytes."""
+    return read_toml_file(path, "scene", SceneError)
+
+
+def read_toml_file(path: str | Path, what: str, error: type[SceneError]) -> tuple[dict[str, Any], str]:
+    """A TOML file (a ``what``: "scene", "study") parsed and bounded in size, nesting and structure, and the sha256
+    of its bytes; every problem raised as ``error`` naming the file."""
     path = Path(path)
     try:
         size = path.stat().st_size
         if size > MAX_FILE_BYTES["scene"]:
-            raise SceneError(f"file of {size} bytes; accepted: at most {MAX_FILE_BYTES['scene']}", file=str(path))
+            raise error(f"file of {size} bytes; accepted: at most {MAX_FILE_BYTES['scene']}", file=str(path))
         raw = path.read_bytes()
     except FileNotFoundError:
-        raise SceneError("scene file not found", file=str(path)) from None
+        raise error(f"{what} file not found", file=str(path)) from None
     except (OSError, ValueError) as e:
-        raise SceneError(f"cannot read scene file: {e}", file=str(path)) from None
+        raise error(f"cannot read {what} file: {e}", file=str(path)) from None
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise SceneError(f"TOML syntax error: {e}", file=str(path)) from None
+        raise error(f"TOML syntax error: {e}", file=str(path)) from None
     except RecursionError:
-        raise SceneError("arrays or tables nested too deep to read", file=str(path)) from None
+        raise error("arrays or tables nested too deep to read", file=str(path)) from None
     problem = structure_problem(data)
     if problem is not None:
-        raise SceneError(problem[1], file=str(path), key=problem[0])
+        raise error(problem[1], file=str(path), key=problem[0])
     return data, hashlib.sha256(raw).hexdigest()
 
 

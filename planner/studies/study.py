@@ -7,18 +7,16 @@ accepted.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from kinematics import MAX_FILE_BYTES, KinematicsError, Robot, resolve_robot, structure_problem
+from kinematics import KinematicsError, Robot, is_finite, resolve_robot
 
 from ..exceptions import SceneError, StudyError
-from ..scene import Scene, read_scene_data, resolve_model, scene_from_data, with_numbers
+from ..scene import Scene, read_scene_data, read_toml_file, resolve_model, scene_from_data, with_numbers
 
 METHODS = ("grid", "random", "sobol")
 """Design sets: every combination of ``levels`` values, uniform random, scrambled Sobol' (scipy.stats.qmc)."""
@@ -141,22 +139,8 @@ def load_study(path: str | Path, *, yes: bool = False) -> Study:
         yes: accept a grid of more than :data:`MAX_GRID` designs.
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise StudyError("study file not found", file=str(path)) from None
-    except OSError as e:
-        raise StudyError(f"cannot read study file: {e}", file=str(path)) from None
-    if len(raw) > MAX_FILE_BYTES["scene"]:
-        raise StudyError(f"file of {len(raw)} bytes; accepted: at most {MAX_FILE_BYTES['scene']}", file=str(path))
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise StudyError(f"TOML syntax error: {e}", file=str(path)) from None
-    problem = structure_problem(data)
-    if problem is not None:
-        raise StudyError(problem[1], file=str(path), key=problem[0])
-    return _StudyReader(data, path, hashlib.sha256(raw).hexdigest(), yes).study()
+    data, sha = read_toml_file(path, "study", StudyError)
+    return _StudyReader(data, path, sha, yes).study()
 
 
 class _StudyReader:
@@ -181,7 +165,7 @@ class _StudyReader:
         return v
 
     def number(self, v: Any, key: str, positive: bool = False) -> float:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or abs(v) > 1e6 \
+        if isinstance(v, bool) or not isinstance(v, int | float) or not is_finite(v) or abs(v) > 1e6 \
                 or (positive and v <= 0):
             what = "a positive number up to 1e6" if positive else "a finite number in [-1e6, 1e6]"
             raise self.fail(key, f"expected {what}, got {v!r:.80}")

@@ -155,7 +155,7 @@ class SceneCollision:
         static = [i for i in range(len(self.row_names)) if i >= len(self.shapes) or not self.moves[i]]
         obstacle = len(self.shapes)
         names, allowed = self.row_names, self.world.allowed_pairs
-        poses = np.concatenate([self.P, np.array([T for _, T in self.obstacles]).reshape(-1, 4, 4)])
+        poses = self.row_poses()
         for a, i in enumerate(static):
             for j in static[a + 1:]:
                 need = max(self.required[i], self.required[j])
@@ -302,9 +302,9 @@ class _Enclosures:
         self.P_all = P_all
         sc.P = P_all[:n]  # a view: posing writes into P_all
         self.close = np.zeros((MAX_NARROW_PAIRS, 2), dtype=np.int64)
-        robot_of = {name: g for g, name in enumerate(sc.moving_names)}
         owner = [name for name, rows in sc.rows.items() for _ in range(rows.stop - rows.start)]
-        self.group = np.array([robot_of[o] if m else -1 for o, m in zip(owner, moves, strict=True)], dtype=np.int64)
+        self.group = np.array([sc.group_of[o] if m else -1 for o, m in zip(owner, moves, strict=True)],
+                              dtype=np.int64)
         self.box_rad = np.linalg.norm(self.box_h, axis=1) if len(boxes) else np.zeros(0)
         self.balls = np.zeros((max(len(sc.moving_names), 1), 4))
 
