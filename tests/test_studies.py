@@ -136,7 +136,7 @@ BAD_INPUTS = [
      r"pareto\.y: unknown metric column 'speed'; the study's metrics give: workspace_fraction"),
     (lambda t: t.replace("[metrics.workspace]\nresolution = 5\n", ""),
      r"metrics\.margins: margins are measured over the valid states of the workspace grid"),
-    (lambda t: t.replace("range = [40.0, 60.0]", f"range = [40, {10 ** 300}]"),
+    (lambda t: t.replace("range = [40.0, 60.0]", f"range = [40, {10 ** 400}]"),
      r"parameters\[0\]\.range\[1\]: expected a finite number in \[-1e6, 1e6\], got 1000"),
     (lambda t: "x = " + "[" * 5000 + "]" * 5000 + "\n" + t, r"arrays or tables nested too deep to read"),
 ]
