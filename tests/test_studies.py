@@ -153,7 +153,8 @@ def test_bad_study_files_are_refused_with_their_place(tmp_path, edit, message):
 
 
 def test_a_huge_grid_needs_yes(tmp_path, capsys):
-    """A grid of more than 10^6 designs is refused without --yes (exit 2, saying how many); with it, accepted."""
+    """A grid of more than 10^6 designs is refused without --yes (exit 2, saying how many); with it, accepted.
+    A serial run given a cache directory for workers is refused too."""
     text = study_text(design='[design]\nmethod = "grid"\nlevels = 1001\n')
     path = write_study(tmp_path, text)
     with pytest.raises(StudyError, match=r"a grid of 1002001 designs \(1001 x 1001\) is more than 1000000: pass "
@@ -162,6 +163,9 @@ def test_a_huge_grid_needs_yes(tmp_path, capsys):
     assert load_study(path, yes=True).design_count() == 1002001
     assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--serial"]) == 2
     assert "pass --yes" in capsys.readouterr().err
+    # a serial run has no workers whose cache a directory could set
+    assert main(["sweep", str(path), "--serial", "--cache-dir", str(tmp_path / "cache")]) == 2
+    assert "--serial runs in this process: it takes neither" in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------- metrics
@@ -183,8 +187,9 @@ def test_workspace_grid_is_cell_centres_and_its_volume_the_box():
     assert volume == 10.0 * 30.0  # y has one point: a slice, not part of the volume
 
 
-def test_an_obstacle_moved_into_the_workspace_removes_exactly_its_states(tmp_path):
-    """A box moved over part of the grid by a scene parameter makes the states it covers invalid, and only those."""
+def test_an_obstacle_moved_by_a_parameter_changes_the_workspace(tmp_path):
+    """A box moved by a scene parameter: out of reach, most grid states are valid and their margins are the reference
+    report's; on the base, where the legs stand, none is (and there is no margin)."""
     scene_file = tmp_path / "cell.toml"
     scene_file.write_text("""length_unit = "unit"
 [[robots]]
@@ -245,6 +250,9 @@ def test_pareto_front_of_known_points():
     y = np.array([3.0, 2.0, 1.0, 1.0, 0.5, 9.0])
     assert pareto_front(x, y).tolist() == [True, True, True, False, False, False]
     assert pareto_front(x, y, x_max=False, y_max=False).tolist() == [False, False, False, False, True, False]
+    # a point given twice is on the front twice; a tie in y with a smaller x is beaten
+    assert pareto_front(np.array([1.0, 1.0, 0.5, 2.0]), np.array([1.0, 1.0, 1.0, 0.0])).tolist() == \
+        [True, True, False, True]
 
 
 # --------------------------------------------------------------------------- the engine and resume
@@ -399,8 +407,9 @@ def _wait_for_worker(address: str) -> str:
         return next(iter(client.scheduler_info()["workers"]))
 
 
-def test_a_scheduler_that_does_not_answer_is_an_error_within_10_s(tmp_path):
-    """--scheduler at an address where nothing listens: exit 2 within 10 s, saying which address and what to start."""
+def test_a_scheduler_that_does_not_answer_is_an_error_within_15_s(tmp_path):
+    """--scheduler at an address where nothing listens: exit 2 after the 5 s connection timeout (under 15 s with
+    the process's start-up), saying which address and what to start."""
     path = write_study(tmp_path, study_text(2))
     t0 = time.monotonic()
     done = subprocess.run([*PARAKIN, "sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler",
@@ -409,7 +418,7 @@ def test_a_scheduler_that_does_not_answer_is_an_error_within_10_s(tmp_path):
     assert done.returncode == 2, done.stderr
     assert "the Dask scheduler at tcp://127.0.0.1:9 does not answer" in done.stderr
     assert "dask worker tcp://127.0.0.1:9" in done.stderr
-    assert waited < 10 + 5, f"{waited:.1f} s"  # 10 s promised; the rest is this process's start-up
+    assert waited < 15, f"{waited:.1f} s"
     assert main(["sweep", str(path), "--scheduler", "127.0.0.1:8786"]) == 2
 
 

@@ -65,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.batch is not None and not 1 <= args.batch <= 10_000:
         raise StudyError(f"--batch {args.batch}: expected a whole number in [1, 10000]")
-    if args.serial and (args.scheduler or args.workers):
-        raise StudyError("--serial runs in this process: it takes neither --scheduler nor --workers")
+    if args.serial and (args.scheduler or args.workers or args.cache_dir):
+        raise StudyError("--serial runs in this process: it takes neither --scheduler, --workers nor --cache-dir "
+                         "(set PARAKIN_CACHE instead)")
     study = load_study(args.study, yes=args.yes)
     out = args.out or f"out/{study.name}"
     engine = LoopEngine() if args.serial else DaskEngine(args.scheduler, args.workers, args.cache_dir)

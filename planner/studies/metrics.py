@@ -34,14 +34,6 @@ def workspace_grid(scene: Scene, metric: WorkspaceMetric) -> tuple[np.ndarray, f
     return np.stack([a.ravel() for a in mesh], axis=1), volume
 
 
-def valid_states(checker: SceneChecker, X: np.ndarray) -> np.ndarray:
-    """Validity of each row of ``X``, (n,) bool: the checker's batch API where it has one, else state by state."""
-    batch = getattr(checker, "is_valid_batch", None)
-    if batch is not None:
-        return np.asarray(batch(X), dtype=bool)
-    return np.array([checker.is_valid(x) for x in X], dtype=bool)
-
-
 def workspace_and_margins(scene: Scene, metric: WorkspaceMetric, margins: bool) -> dict[str, float | int | None]:
     """The workspace metric (fraction valid, volume, states) and, with ``margins``, sigma min / median over it.
 
@@ -53,7 +45,7 @@ def workspace_and_margins(scene: Scene, metric: WorkspaceMetric, margins: bool) 
     """
     X, box = workspace_grid(scene, metric)
     checker = SceneChecker(scene, moving=[metric.robot])
-    ok = valid_states(checker, X)
+    ok = checker.is_valid_batch(X)
     fraction = float(np.count_nonzero(ok)) / len(X)
     row: dict[str, float | int | None] = {"workspace_fraction": fraction, "workspace_volume": fraction * box,
                                           "workspace_states": len(X)}

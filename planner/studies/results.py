@@ -100,14 +100,13 @@ def pareto_front(x: np.ndarray, y: np.ndarray, x_max: bool = True, y_max: bool =
     ok = np.isfinite(x) & np.isfinite(y)
     front = np.zeros(len(x), dtype=bool)
     order = [i for i in np.lexsort((-y, -x)) if ok[i]]  # x descending, ties by y descending
-    best_y = -math.inf
+    best_x, best_y = math.nan, -math.inf
     for i in order:
         if y[i] > best_y:
             front[i] = True
-            best_y = y[i]
-        elif y[i] == best_y and front.any():
-            j = next(k for k in order if front[k] and y[k] == best_y)
-            front[i] = x[i] == x[j]  # the same point twice: both on the front
+            best_x, best_y = x[i], y[i]
+        elif y[i] == best_y:
+            front[i] = x[i] == best_x  # the same point twice: both on the front
     return front
 
 
