@@ -259,31 +259,29 @@ def robot_part_rows(scene: str, name: str, n: int, rng: np.random.Generator) -> 
 def part_rows(n: int, rng: np.random.Generator) -> list[dict]:
     """Where a check's time goes, called from Python (``value`` in ``unit``): Newton iterations with and without
     the closed-form legs, the chain walk, a solve with and without the measures (3-SPS, Delta), and the Python
-    around an edge (a ``motion_valid`` call against the compiled ``scene_edge`` inside it)."""
-    import planner.validity.fused as edge
-
+    around an edge (a ``motion_valid`` call against the one-call edge check inside it)."""
     rows = robot_part_rows("tripod-cell", "tripod_a", n, rng) + robot_part_rows("delta-pair", "delta_a", n, rng)
     checker = SceneChecker(load_scene(SCENES / "tripod-cell.toml"), moving=["tripod_a"])
     edges = valid_edges(checker, n // 20, rng, 0.2)
     inside = [0.0]
-    compiled_edge = edge.scene_edge
+    compiled_edge = SceneChecker._compiled_edge  # the rake and walk in one compiled call, with its arrays
 
-    def timed(*args):
+    def timed(self, *args):
         t0 = time.perf_counter()
         try:
-            return compiled_edge(*args)
+            return compiled_edge(self, *args)
         finally:
             inside[0] += time.perf_counter() - t0
 
     checker.motion_valid(*edges[0])
-    edge.scene_edge = timed
+    SceneChecker._compiled_edge = timed
     try:
         whole = per_call_us(lambda e: checker.motion_valid(*e), edges, repeats=1)
     finally:
-        edge.scene_edge = compiled_edge
+        SceneChecker._compiled_edge = compiled_edge
     rows.append({"scene": "tripod-cell", "case": "tripod_a motion_valid, whole call", "unit": "us",
                  "value": whole})
-    rows.append({"scene": "tripod-cell", "case": "tripod_a motion_valid, Python around scene_edge", "unit": "us",
+    rows.append({"scene": "tripod-cell", "case": "tripod_a motion_valid, outside the one-call edge", "unit": "us",
                  "value": whole - inside[0] / len(edges) * 1e6})
     return rows
 
