@@ -118,15 +118,18 @@ def test_clearance_is_the_smallest_exact_pair_distance():
     checked += [(i, j) for i in moving for j in static
                 if not (j < len(scene.shapes) and scene.shapes[j].group == scene.shapes[i].group)]
     checked += [(i, j) for i, j in itertools.combinations(moving, 2) if world.group[i] != world.group[j]]
-    checked = [(i, j) for i, j in checked if not (i in static and j in static)]
+    met = {"apart": 0, "contact": 0}
     for _ in range(60):
         scene.place(0.15)
         exact = min(world.distance(i, j) for i, j in checked)
         d = world.clearance(math.inf, rel=1e-12)
         if exact > 0:
             assert d == pytest.approx(exact, rel=1e-9)
+            met["apart"] += 1
         else:
             assert d <= 0.0
+            met["contact"] += 1
+    assert met["apart"] and met["contact"], met
 
 
 def test_many_static_shapes_in_the_hierarchy():

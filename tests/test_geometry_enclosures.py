@@ -46,7 +46,8 @@ def test_segment_segment_distance_matches_brute_force():
 
 @pytest.mark.parametrize("scene_name", ["tripod-cell.toml"])
 def test_precheck_never_changes_a_verdict(scene_name):
-    """With and without the compiled broad phase, the validity checker agrees on 400 seeded states near the tasks."""
+    """With and without the enclosure pre-check of the fcl path, the validity checker agrees on 400 seeded states
+    near the tasks."""
     scene = load_scene(SCENES / scene_name)
     fast = SceneChecker(scene, precheck=True, collision="fcl")
     slow = SceneChecker(scene, precheck=False, collision="fcl")

@@ -219,6 +219,10 @@ def test_touching_counts_and_the_margin_is_inclusive():
     assert not touches(post, above, cube, np.eye(4))
     assert touches(post, below, cube, np.eye(4))
     assert touches(post, above, cube, np.eye(4), margin=2e-7)
+    # inclusive: two balls exactly 0.5 apart touch with a margin of 0.5, not with one just below
+    ball_a, ball_b = sphere("a", 0.25, "a"), sphere("b", 0.25, "b")
+    assert touches(ball_a, _translation(1.0, 0.0, 0.0), ball_b, np.eye(4), margin=0.5)
+    assert not touches(ball_a, _translation(1.0, 0.0, 0.0), ball_b, np.eye(4), margin=0.4999)
 
 
 @pytest.mark.parametrize("ka, kb", [("capsule", "box"), ("cylinder", "box"), ("cylinder", "cylinder"),
